@@ -1,0 +1,1 @@
+"""Shared parts of kinematic_control: the robot model, references, ROS conversions."""

@@ -1,0 +1,37 @@
+"""Joint vectors from sensor_msgs/JointState in the model's joint order."""
+
+from __future__ import annotations
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from kinematic_control.messages import MessageRejected
+
+
+class JointOrder:
+    """Maps a JointState's named positions onto the model's joint order.
+
+    Joints the model does not have are ignored (a gripper, another arm); a model joint
+    missing from the message is refused.
+    """
+
+    def __init__(self, joint_names: list[str]) -> None:
+        self.joint_names = list(joint_names)
+        self._cache: tuple[tuple[str, ...], np.ndarray] | None = None
+
+    def positions(self, message: JointState) -> np.ndarray:
+        names = tuple(message.name)
+        if len(message.position) != len(names):
+            raise MessageRejected(
+                f"joint_states has {len(names)} names and {len(message.position)} positions"
+            )
+        if self._cache is None or self._cache[0] != names:
+            index = {name: i for i, name in enumerate(names)}
+            missing = [name for name in self.joint_names if name not in index]
+            if missing:
+                raise MessageRejected(f"joint_states lacks joints {missing}")
+            self._cache = (names, np.array([index[name] for name in self.joint_names]))
+        q = np.asarray(message.position, dtype=float)[self._cache[1]]
+        if not np.all(np.isfinite(q)):
+            raise MessageRejected("joint_states has non-finite positions")
+        return q

@@ -1,0 +1,157 @@
+"""Conversions between ROS messages and the core's numpy types, in one place.
+
+No rclpy here: message classes only, so the conversions are unit-tested like the core.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Twist, Vector3
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.time import nanoseconds
+
+#: How far from 1 a quaternion's norm may be before it is refused rather than normalized.
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+class MessageRejected(ValueError):
+    """A message that cannot be used; the text is the one-line reason."""
+
+
+def time_msg(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def time_ns(stamp: Time | Duration) -> int:
+    return nanoseconds(stamp.sec, stamp.nanosec)
+
+
+def float_array(values: np.ndarray, label: str = "") -> Float64MultiArray:
+    """A Float64MultiArray of one dimension (the forward_command_controller layout when unlabelled)."""
+    message = Float64MultiArray(data=[float(v) for v in values])
+    if label:
+        message.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
+    return message
+
+
+def _vector3(v: Vector3) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def _to_vector3(v: np.ndarray) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def rotation_from_quaternion(q: Quaternion) -> np.ndarray:
+    """R from a unit quaternion; one off by more than the tolerance is refused, a nearly unit one normalized."""
+    coefficients = np.array([q.x, q.y, q.z, q.w])
+    if not np.all(np.isfinite(coefficients)):
+        raise MessageRejected("the orientation quaternion has non-finite values")
+    norm = np.linalg.norm(coefficients)
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise MessageRejected(f"the orientation quaternion is not unit (norm {norm:.6g})")
+    return pin.Quaternion(coefficients / norm).toRotationMatrix()
+
+
+def quaternion_from_rotation(rotation: np.ndarray) -> Quaternion:
+    coefficients = pin.Quaternion(rotation).coeffs()  # x, y, z, w
+    return Quaternion(x=coefficients[0], y=coefficients[1], z=coefficients[2], w=coefficients[3])
+
+
+def _finite(array: np.ndarray, what: str) -> np.ndarray:
+    if not np.all(np.isfinite(array)):
+        raise MessageRejected(f"{what} has non-finite values")
+    return array
+
+
+def reference_point(reference: PoseReference, time_from_start_ns: int = 0) -> MultiDOFJointTrajectoryPoint:
+    """One trajectory point: the pose, the twist and the acceleration of the reference."""
+    return MultiDOFJointTrajectoryPoint(
+        transforms=[
+            Transform(
+                translation=_to_vector3(reference.position),
+                rotation=quaternion_from_rotation(reference.rotation),
+            )
+        ],
+        velocities=[
+            Twist(linear=_to_vector3(reference.linear_velocity), angular=_to_vector3(reference.angular_velocity))
+        ],
+        accelerations=[
+            Twist(
+                linear=_to_vector3(reference.linear_acceleration),
+                angular=_to_vector3(reference.angular_acceleration),
+            )
+        ],
+        time_from_start=Duration(sec=time_from_start_ns // 1_000_000_000, nanosec=time_from_start_ns % 1_000_000_000),
+    )
+
+
+def reference_message(
+    reference: PoseReference, stamp_ns: int, frame_id: str, end_effector_frame: str
+) -> MultiDOFJointTrajectory:
+    """The `reference` topic's message for one sample at stamp_ns."""
+    message = MultiDOFJointTrajectory(
+        joint_names=[end_effector_frame] if end_effector_frame else [], points=[reference_point(reference)]
+    )
+    message.header.stamp = time_msg(stamp_ns)
+    message.header.frame_id = frame_id
+    return message
+
+
+def reference_samples(message: MultiDOFJointTrajectory) -> list[tuple[int, PoseReference]]:
+    """(time [ns], sample) of every point: header.stamp + time_from_start.
+
+    Only the first transform of each point is read (one frame per reference stream).
+    """
+    if not message.points:
+        raise MessageRejected("the reference has no points")
+    stamp = time_ns(message.header.stamp)
+    samples = []
+    for index, point in enumerate(message.points):
+        if not point.transforms:
+            raise MessageRejected(f"reference point {index} has no transform")
+        transform = point.transforms[0]
+        position = _finite(_vector3(transform.translation), f"reference point {index}'s position")
+        linear_velocity = angular_velocity = np.zeros(3)
+        if point.velocities:
+            linear_velocity = _finite(_vector3(point.velocities[0].linear), f"reference point {index}'s twist")
+            angular_velocity = _finite(_vector3(point.velocities[0].angular), f"reference point {index}'s twist")
+        linear_acceleration = angular_acceleration = np.zeros(3)
+        if point.accelerations:
+            linear_acceleration = _finite(_vector3(point.accelerations[0].linear), f"point {index}'s acceleration")
+            angular_acceleration = _finite(_vector3(point.accelerations[0].angular), f"point {index}'s acceleration")
+        samples.append(
+            (
+                stamp + time_ns(point.time_from_start),
+                PoseReference(
+                    position,
+                    rotation_from_quaternion(transform.rotation),
+                    linear_velocity,
+                    angular_velocity,
+                    linear_acceleration,
+                    angular_acceleration,
+                ),
+            )
+        )
+    return samples
+
+
+def pose_reference(pose: Pose) -> PoseReference:
+    """A constant reference (zero twist) from a geometry_msgs/Pose."""
+    position = _finite(np.array([pose.position.x, pose.position.y, pose.position.z]), "the target position")
+    return PoseReference(position, rotation_from_quaternion(pose.orientation))
+
+
+def pose_stamped(reference: PoseReference, stamp_ns: int, frame_id: str) -> PoseStamped:
+    message = PoseStamped()
+    message.header.stamp = time_msg(stamp_ns)
+    message.header.frame_id = frame_id
+    position = reference.position
+    message.pose.position.x, message.pose.position.y, message.pose.position.z = (float(v) for v in position)
+    message.pose.orientation = quaternion_from_rotation(reference.rotation)
+    return message

@@ -1,0 +1,204 @@
+"""What every node of the package shares: declared parameters, the robot model from
+parameters, diagnostics, and main().
+
+Parameters are declared from a list of `ParameterSpec` with a ParameterDescriptor
+(description, type, range, read-only), checked when set: the node's `configure` callback
+builds everything the new values imply, and only if that succeeds are the values taken,
+so a bad value is refused with a reason and nothing is half-applied.
+"""
+
+from __future__ import annotations
+
+import gc
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from kinematic_control.robot_model import RobotModel, RobotModelError
+
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """A parameter: name, default (its type is the parameter's type), what it means.
+
+    Attributes:
+        choices: the allowed strings, for a string parameter.
+        minimum, maximum: the allowed closed range, for a float parameter.
+        read_only: set at start-up only (from YAML or the command line).
+    """
+
+    name: str
+    default: Any
+    description: str
+    choices: tuple[str, ...] = ()
+    minimum: float | None = None
+    maximum: float | None = None
+    read_only: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        description = self.description
+        if self.choices:
+            description += f" One of: {', '.join(self.choices)}."
+        descriptor = ParameterDescriptor(description=description, read_only=self.read_only)
+        if self.minimum is not None or self.maximum is not None:
+            descriptor.floating_point_range = [
+                FloatingPointRange(
+                    from_value=-sys.float_info.max if self.minimum is None else self.minimum,
+                    to_value=sys.float_info.max if self.maximum is None else self.maximum,
+                )
+            ]
+        return descriptor
+
+    def check(self, value: Any) -> str | None:
+        """The reason `value` is refused, or None."""
+        if self.choices and value not in self.choices:
+            return f"{self.name} must be one of {', '.join(self.choices)}, got '{value}'"
+        if isinstance(value, float) and value != value:
+            return f"{self.name} must not be NaN"
+        return None
+
+
+ROBOT_PARAMETERS = (
+    ParameterSpec("robot", "kuka_kr5", "A shipped robot by name (config/robots/<name>.urdf).", read_only=True),
+    ParameterSpec(
+        "robot_description_file", "", "Path of a URDF file; overrides 'robot'.", read_only=True
+    ),
+    ParameterSpec(
+        "robot_description", "", "URDF text; overrides 'robot' and 'robot_description_file'.", read_only=True
+    ),
+)
+
+
+class ConfiguredNode(Node):
+    """A Node whose parameters come from specs and are applied through `configure`.
+
+    Subclasses implement `configure(values)`, which builds the node's working objects from
+    a full set of parameter values, raising ValueError with a reason to refuse them.
+    """
+
+    def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self._specs = {spec.name: spec for spec in specs}
+        for spec in specs:
+            # An empty list says nothing of its element type: declare those as float arrays.
+            default = Parameter.Type.DOUBLE_ARRAY if spec.default == [] else spec.default
+            self.declare_parameter(spec.name, default, spec.descriptor())
+        self.parameter_values: dict[str, Any] = {
+            name: _value_or_default(self.get_parameter_or(name).value, spec.default)
+            for name, spec in self._specs.items()
+        }
+        reasons = [r for name, v in self.parameter_values.items() if (r := self._specs[name].check(v))]
+        if reasons:
+            raise ValueError("; ".join(reasons))
+        self.configure(dict(self.parameter_values))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def configure(self, values: dict[str, Any]) -> None:
+        """Build the node's objects from `values`; raise ValueError to refuse them."""
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        candidate = dict(self.parameter_values)
+        for parameter in parameters:
+            spec = self._specs.get(parameter.name)
+            if spec is None:
+                continue
+            reason = spec.check(parameter.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            candidate[parameter.name] = _value_or_default(parameter.value, spec.default)
+        try:
+            self.configure(candidate)
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        self.parameter_values = candidate
+        return SetParametersResult(successful=True)
+
+
+def _value_or_default(value: Any, default: Any) -> Any:
+    """A declared-but-unset parameter reads as None; use its default then. Arrays as lists."""
+    if value is None:
+        return default
+    return list(value) if not isinstance(value, (str, bool, int, float)) else value
+
+
+def load_robot(values: dict[str, Any]) -> RobotModel:
+    """The robot model the parameters name: robot_description, else the file, else `robot`."""
+    try:
+        if values["robot_description"]:
+            return RobotModel(values["robot_description"])
+        if values["robot_description_file"]:
+            return RobotModel.from_file(values["robot_description_file"])
+        return RobotModel.shipped(values["robot"])
+    except RobotModelError as error:
+        raise ValueError(str(error)) from error
+
+
+class Diagnostics:
+    """Publishes one DiagnosticStatus of a node on /diagnostics, once a second (wall time).
+
+    Args:
+        node: the publishing node; the status is named after it.
+        report: returns (level, message, values) when called.
+    """
+
+    def __init__(
+        self, node: Node, report: Callable[[], tuple[int, str, dict[str, Any]]], period: float = 1.0
+    ) -> None:
+        self._node = node
+        self._report = report
+        self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._timer = node.create_timer(period, self.publish, clock=rclpy.clock.Clock())
+
+    def status(self) -> DiagnosticStatus:
+        level, message, values = self._report()
+        return DiagnosticStatus(
+            level=level,
+            name=f"{self._node.get_name()}",
+            message=message,
+            hardware_id=self._node.get_fully_qualified_name(),
+            values=[KeyValue(key=key, value=str(value)) for key, value in values.items()],
+        )
+
+    def publish(self) -> None:
+        array = DiagnosticArray(status=[self.status()])
+        array.header.stamp = self._node.get_clock().now().to_msg()
+        self._publisher.publish(array)
+
+
+def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
+
+    A node that cannot start (bad parameters, unknown robot) prints the reason and
+    returns 2, with no traceback.
+    """
+    rclpy.init(args=args)
+    try:
+        node = node_factory()
+    except (ValueError, ParameterException) as error:
+        print(f"error: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = EventsExecutor()
+    executor.add_node(node)
+    gc.freeze()  # the start-up objects are long-lived; keep the collector off them
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

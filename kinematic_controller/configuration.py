@@ -1,0 +1,33 @@
+"""Tasks and control functions built from parameter values (never from code strings)."""
+
+from __future__ import annotations
+
+from kinematic_control.robot_model import RobotModel
+from kinematic_controller.control_functions import ControlFunction, LinearControl, SaturatedLinearControl
+from kinematic_controller.tasks import PoseTask, Task
+
+TASKS = ("pose", "position", "position_and_axis")
+CONTROL_FUNCTIONS = ("linear", "saturated")
+
+
+def make_task(robot: RobotModel, task: str, frame: str, aligned_axis: str = "z") -> Task:
+    """pose: the full pose (g = 6); position: s_e - s_d (g = 3); position_and_axis: the
+    position and 1 - a_d^T a_e for the axis `aligned_axis` of the frame (g = 4, Example 2)."""
+    if task == "pose":
+        return PoseTask(robot, frame)
+    if task == "position":
+        return PoseTask(robot, frame, aligned_axes="")
+    if task == "position_and_axis":
+        if aligned_axis not in ("x", "y", "z"):
+            raise ValueError(f"aligned_axis must be x, y or z, got '{aligned_axis}'")
+        return PoseTask(robot, frame, aligned_axes=aligned_axis)
+    raise ValueError(f"task must be one of {', '.join(TASKS)}, got '{task}'")
+
+
+def make_control_function(name: str, gain: float, saturation: float, tolerance: float) -> ControlFunction:
+    """linear: F(r) = -gain r; saturated: the notes' saturated-linear F with A = saturation, w_tol = tolerance."""
+    if name == "linear":
+        return LinearControl(gain)
+    if name == "saturated":
+        return SaturatedLinearControl(saturation, tolerance)
+    raise ValueError(f"control_function must be one of {', '.join(CONTROL_FUNCTIONS)}, got '{name}'")

@@ -1,0 +1,70 @@
+"""The kinematic control law of the notes (000):
+
+    u = qdot_d = J_r^{+(eps)} ( F(r) - dr/dt )
+
+F(r) is the rate the task function should fall at; with F(r) = -K r this is the notes'
+u = -J_r^{+(eps)} (K r + dr/dt). J_r^{+(eps)} = (J_r^T J_r + eps I)^{-1} J_r^T is the damped
+pseudoinverse; it equals J_r^T (J_r J_r^T + eps I)^{-1}, and the smaller of the two systems
+is solved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.robot_model import Kinematics
+from kinematic_controller.control_functions import ControlFunction
+from kinematic_controller.tasks import Task
+
+DEFAULT_DAMPING = 1e-3
+
+
+def damped_pinv_solve(matrix: np.ndarray, b: np.ndarray, damping: float = DEFAULT_DAMPING) -> np.ndarray:
+    """x = A^{+(eps)} b, the minimizer of ||A x - b||^2 + eps ||x||^2.
+
+    Args:
+        matrix: A, shape (m, n).
+        b: shape (m,).
+        damping: eps > 0.
+    """
+    rows, columns = matrix.shape
+    if rows <= columns:
+        return matrix.T @ np.linalg.solve(matrix @ matrix.T + damping * np.eye(rows), b)
+    return np.linalg.solve(matrix.T @ matrix + damping * np.eye(columns), matrix.T @ b)
+
+
+@dataclass(frozen=True)
+class ControlStep:
+    """What one control cycle computed: the command u (n,) and the task value r (g,)."""
+
+    command: np.ndarray
+    task_value: np.ndarray
+
+
+class KinematicControlLaw:
+    """u = J_r^{+(eps)} (F(r) - dr/dt) for one task and one control function.
+
+    Args:
+        task: the task function r(q, t).
+        control_function: F.
+        damping: eps of the damped pseudoinverse, > 0 (default 1e-3, as the notes).
+    """
+
+    def __init__(self, task: Task, control_function: ControlFunction, damping: float = DEFAULT_DAMPING) -> None:
+        if not np.isfinite(damping) or damping <= 0.0:
+            raise ValueError(f"damping must be finite and > 0, got {damping}")
+        self.task = task
+        self.control_function = control_function
+        self.damping = float(damping)
+
+    def compute(self, kinematics: Kinematics, reference: PoseReference) -> ControlStep:
+        """u for the configuration `kinematics` was updated at and the reference sample."""
+        evaluation = self.task.evaluate(kinematics, reference)
+        rate = self.control_function(evaluation.value) - evaluation.feedforward
+        return ControlStep(damped_pinv_solve(evaluation.jacobian, rate, self.damping), evaluation.value)
+
+    def __repr__(self) -> str:
+        return f"KinematicControlLaw({self.task!r}, {self.control_function!r}, damping={self.damping})"

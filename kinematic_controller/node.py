@@ -1,0 +1,209 @@
+"""kinematic_controller: the notes' kinematic control law as a ROS 2 node.
+
+Takes `joint_states`, and a target from `reference` (trajectory_msgs/MultiDOFJointTrajectory:
+pose, twist and acceleration samples, stamped) or `target_pose` (geometry_msgs/PoseStamped,
+constant, zero feedforward); the last of the two to arrive is followed. For each new state
+it computes u = J_r^{+(eps)} (F(r) - dr/dt) and publishes `velocity_commands` and
+`task_error` (r).
+
+With use_sim_time (the sim in lockstep) it answers each state once, with the reference
+sample stamped at the state's own time, waiting for that sample if it has not come yet;
+the graph then computes exactly what the core loop computes. In wall time it uses the
+newest sample not later than the state.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from kinematic_control.joint_order import JointOrder
+from kinematic_control.messages import (
+    MessageRejected,
+    float_array,
+    pose_reference,
+    reference_samples,
+    time_ns,
+)
+from kinematic_control.node_support import (
+    OK,
+    ROBOT_PARAMETERS,
+    WARN,
+    ConfiguredNode,
+    Diagnostics,
+    ParameterSpec,
+    load_robot,
+    run_node,
+)
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.robot_model import Kinematics, RobotModelError
+from kinematic_controller.configuration import CONTROL_FUNCTIONS, TASKS, make_control_function, make_task
+from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
+from kinematic_controller.reference_buffer import ReferenceBuffer
+
+PARAMETERS = ROBOT_PARAMETERS + (
+    ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
+    ParameterSpec("task", "pose", "The task function r(q, t).", choices=TASKS),
+    ParameterSpec("aligned_axis", "z", "For task position_and_axis: the frame axis aligned with the reference's.",
+                  choices=("x", "y", "z")),
+    ParameterSpec("control_function", "linear", "F(r), per component.", choices=CONTROL_FUNCTIONS),
+    ParameterSpec("gain", 2.0, "K of F(r) = -K r [1/s].", minimum=1e-9, maximum=1e6),
+    ParameterSpec("saturation", 0.25, "A of the saturated F [unit of r per s].", minimum=1e-9, maximum=1e6),
+    ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
+    ParameterSpec("damping", DEFAULT_DAMPING, "eps of the damped pseudoinverse.", minimum=1e-12, maximum=1e6),
+    ParameterSpec("output_interface", "velocity", "The robot interface commanded.", choices=("velocity",)),
+    ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.",
+                  minimum=0.0, maximum=1e6),
+)
+
+TARGET_POSE, REFERENCE = "target_pose", "reference"
+
+
+class KinematicControllerNode(ConfiguredNode):
+    def __init__(self, **kwargs: Any) -> None:
+        self.law: KinematicControlLaw | None = None
+        super().__init__("kinematic_controller", PARAMETERS, **kwargs)
+        self.exact_sync = bool(self.get_parameter("use_sim_time").value)
+        self.joint_order = JointOrder(self.robot.joint_names)
+        self.kinematics = Kinematics(self.robot)
+        self.references = ReferenceBuffer()
+        self.constant_target: PoseReference | None = None
+        self.source: str | None = None
+        self.pending_state: tuple[int, np.ndarray] | None = None
+        self.last_answered_ns: int | None = None
+        self.last_task_value: np.ndarray | None = None
+        self.cycles = 0
+        self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0}
+        self.last_rejection = ""
+        self.command_publisher = self.create_publisher(Float64MultiArray, "velocity_commands", 10)
+        self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
+        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
+        self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
+        self.diagnostics = Diagnostics(self, self.report)
+        self.get_logger().info(f"{self.law!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+
+    def configure(self, values: dict[str, Any]) -> None:
+        if not hasattr(self, "robot"):
+            self.robot = load_robot(values)
+        frame = values["end_effector_frame"] or self.robot.default_end_effector
+        try:
+            task = make_task(self.robot, values["task"], frame, values["aligned_axis"])
+        except RobotModelError as error:
+            raise ValueError(str(error)) from error
+        control_function = make_control_function(
+            values["control_function"], values["gain"], values["saturation"], values["tolerance"]
+        )
+        self.law = KinematicControlLaw(task, control_function, values["damping"])
+        self.end_effector_frame = frame
+        self.base_frame = self.robot.base_frame
+
+    # Inputs ------------------------------------------------------------------------------
+    def _refuse(self, topic: str, reason: str) -> None:
+        self.rejected[topic] += 1
+        self.last_rejection = f"{topic}: {reason}"
+        self.get_logger().warning(f"{topic} refused: {reason}", throttle_duration_sec=1.0)
+
+    def on_joint_states(self, message: JointState) -> None:
+        try:
+            q = self.joint_order.positions(message)
+        except MessageRejected as error:
+            self._refuse("joint_states", str(error))
+            return
+        stamp = time_ns(message.header.stamp)
+        if self.exact_sync and self.last_answered_ns is not None:
+            if stamp == self.last_answered_ns:
+                return  # the sim repeating a state it already has a command for
+            if stamp < self.last_answered_ns:
+                self.get_logger().info("sim time went back: a new run; references cleared")
+                self.references.clear()
+        self.pending_state = (stamp, q)
+        self.try_compute()
+
+    def on_reference(self, message: MultiDOFJointTrajectory) -> None:
+        try:
+            if message.joint_names and list(message.joint_names) != [self.end_effector_frame]:
+                raise MessageRejected(
+                    f"it is for frame(s) {list(message.joint_names)}, this controller drives "
+                    f"'{self.end_effector_frame}'"
+                )
+            if message.header.frame_id not in ("", self.base_frame):
+                raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
+            samples = reference_samples(message)
+        except MessageRejected as error:
+            self._refuse(REFERENCE, str(error))
+            return
+        for time, sample in samples:
+            self.references.add(time, sample)
+        self.source = REFERENCE
+        self.try_compute()
+
+    def on_target_pose(self, message: PoseStamped) -> None:
+        try:
+            if message.header.frame_id not in ("", self.base_frame):
+                raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
+            self.constant_target = pose_reference(message.pose)
+        except MessageRejected as error:
+            self._refuse(TARGET_POSE, str(error))
+            return
+        self.source = TARGET_POSE
+        self.try_compute()
+
+    # The control cycle ---------------------------------------------------------------------
+    def reference_for(self, stamp: int) -> PoseReference | None:
+        if self.source == TARGET_POSE:
+            return self.constant_target
+        if self.source == REFERENCE:
+            return self.references.exact(stamp) if self.exact_sync else self.references.latest_at(stamp)
+        return None
+
+    def try_compute(self) -> None:
+        if self.pending_state is None:
+            return
+        stamp, q = self.pending_state
+        reference = self.reference_for(stamp)
+        if reference is None:
+            return
+        self.kinematics.update(q)
+        step = self.law.compute(self.kinematics, reference)
+        self.pending_state = None
+        self.last_answered_ns = stamp
+        self.references.drop_before(stamp)
+        self.command_publisher.publish(float_array(step.command))
+        self.error_publisher.publish(float_array(step.task_value, ",".join(self.law.task.component_names)))
+        self.last_task_value = step.task_value
+        self.cycles += 1
+
+    def report(self) -> tuple[int, str, dict[str, Any]]:
+        values: dict[str, Any] = {
+            "task": repr(self.law.task),
+            "control_function": repr(self.law.control_function),
+            "damping": self.law.damping,
+            "target_source": self.source or "none",
+            "cycles": self.cycles,
+            "rejected_joint_states": self.rejected["joint_states"],
+            "rejected_references": self.rejected[REFERENCE],
+            "rejected_target_poses": self.rejected[TARGET_POSE],
+            "last_rejection": self.last_rejection,
+        }
+        if self.last_task_value is None:
+            waiting = "joint_states" if self.source else "a target on reference or target_pose"
+            return WARN, f"waiting for {waiting}", values
+        largest = float(np.max(np.abs(self.last_task_value)))
+        values["max_abs_task_error"] = f"{largest:.6g}"
+        if largest < self.parameter_values["convergence_tolerance"]:
+            return OK, "converged", values
+        return OK, "tracking", values
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(KinematicControllerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,46 @@
+"""What every task function gives the control law: r, J_r and the feedforward dr/dt."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.robot_model import Kinematics
+
+
+@dataclass(frozen=True)
+class TaskEvaluation:
+    """One task function evaluated at (q, t).
+
+    Attributes:
+        value: r(q, t), shape (g,).
+        jacobian: J_r(q, t) = dr/dq, shape (g, n).
+        feedforward: the task feedforward, the partial derivative dr/dt at fixed q, shape (g,).
+    """
+
+    value: np.ndarray
+    jacobian: np.ndarray
+    feedforward: np.ndarray
+
+
+class Task(ABC):
+    """A task function r(q, t) (notes 000): r = 0 exactly on the task set, differentiable.
+
+    Subclasses read frame poses and Jacobians from a `Kinematics` snapshot that the caller
+    has updated at q, and the desired motion from a `PoseReference` sampled at t.
+    """
+
+    #: Names of the components of r, in order (for logs, plots and bags).
+    component_names: tuple[str, ...]
+
+    @property
+    def dimension(self) -> int:
+        """g, the number of components of r."""
+        return len(self.component_names)
+
+    @abstractmethod
+    def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
+        """r, J_r and dr/dt at the snapshot's q and the reference's time."""

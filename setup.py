@@ -1,0 +1,34 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "kinematic_control"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "benchmarks", "benchmarks.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config/robots", glob("config/robots/*.urdf") + glob("config/robots/*.srdf")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="kinematic_control developers",
+    maintainer_email="kinematic-control@example.com",
+    description="Task-space kinematic control of robot arms with a simulated robot, in ROS 2.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "robot_sim = robot_sim.node:main",
+            "kinematic_controller = kinematic_controller.node:main",
+            "constant_pose_publisher = task_publishers.constant_pose:main",
+            "circle_publisher = task_publishers.circle:main",
+            "bag_record = kinematic_control.bag_record:main",
+            "plot_run = kinematic_control.plot_run:main",
+        ],
+    },
+)

@@ -1,0 +1,78 @@
+"""constant_pose_publisher: a constant pose, absolute or an offset from the start pose.
+
+Absolute: H_d = Trans(position) Rot(orientation_rpy). Relative to the start
+(relative_to_start): H_d = Trans(position) H_e(q_0) Rot(orientation_rpy), H_e(q_0) the
+end-effector pose in the first joint_states received; Example 1 of the notes is
+position [-0.3, 0.2, -0.3] relative to the start.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from sensor_msgs.msg import JointState
+
+from kinematic_control.joint_order import JointOrder
+from kinematic_control.messages import MessageRejected
+from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
+from kinematic_control.robot_model import Kinematics, RobotModelError
+from task_publishers.reference_publisher import ReferencePublisherNode
+from task_publishers.trajectories import ConstantPose, offset_pose
+
+PARAMETERS = ROBOT_PARAMETERS + (
+    ParameterSpec("position", [0.0, 0.0, 0.0], "s_d [m], or the offset in world axes when relative."),
+    ParameterSpec("orientation_rpy", [0.0, 0.0, 0.0], "Roll, pitch, yaw [rad] of R_d, or about the frame's own axes when relative."),
+    ParameterSpec("relative_to_start", False, "Offset the start pose of the end effector instead of an absolute pose.",
+                  read_only=True),
+)
+
+
+def _vector3(values: list[float], name: str) -> np.ndarray:
+    vector = np.asarray(values, dtype=float)
+    if vector.shape != (3,) or not np.all(np.isfinite(vector)):
+        raise ValueError(f"{name} must be 3 finite numbers, got {values}")
+    return vector
+
+
+class ConstantPosePublisherNode(ReferencePublisherNode):
+    def __init__(self, **kwargs: Any) -> None:
+        self.start_subscription = None
+        super().__init__("constant_pose_publisher", PARAMETERS, **kwargs)
+        if self.parameter_values["relative_to_start"]:
+            self.robot = load_robot(self.parameter_values)
+            self.joint_order = JointOrder(self.robot.joint_names)
+            self.start_subscription = self.create_subscription(JointState, "joint_states", self.on_start_state, 10)
+
+    def configure(self, values: dict[str, Any]) -> None:
+        position = _vector3(values["position"], "position")
+        rpy = _vector3(values["orientation_rpy"], "orientation_rpy")
+        self.position, self.rpy = position, rpy
+        if not values["relative_to_start"]:
+            self.trajectory = ConstantPose(position, pin.rpy.rpyToMatrix(rpy))
+        elif self.trajectory is not None:
+            self.trajectory = offset_pose(self.start_pose, position, rpy)
+
+    def on_start_state(self, message: JointState) -> None:
+        try:
+            q = self.joint_order.positions(message)
+            frame = self.parameter_values["end_effector_frame"] or self.robot.default_end_effector
+            kinematics = Kinematics(self.robot)
+            kinematics.update(q)
+            self.start_pose = kinematics.pose(self.robot.frame_id(frame))
+        except (MessageRejected, RobotModelError) as error:
+            self.get_logger().warning(f"cannot take the start pose: {error}", throttle_duration_sec=1.0)
+            return
+        self.destroy_subscription(self.start_subscription)
+        self.trajectory = offset_pose(self.start_pose, self.position, self.rpy)
+        self.get_logger().info(f"start pose at {self.start_pose.position.tolist()}; target {self.trajectory!r}")
+        self.publish_pending()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(ConstantPosePublisherNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
