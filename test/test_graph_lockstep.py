@@ -1,0 +1,46 @@
+"""Through the graph (sim, controller, task publisher in one process, lockstep), the notes'
+runs give the core loop's numbers, step for step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from kinematic_control.examples import EXAMPLES, run_in_core
+from kinematic_control.messages import time_ns
+from kinematic_controller.node import KinematicControllerNode
+from robot_sim.node import RobotSimNode
+from task_publishers.circle import CirclePublisherNode
+from task_publishers.constant_pose import ConstantPosePublisherNode
+
+PUBLISHERS = {"constant_pose_publisher": ConstantPosePublisherNode, "circle_publisher": CirclePublisherNode}
+
+
+def run_lockstep_graph(graph, example):
+    """Start the three nodes for `example`, run its cycles; return q_k and r_k as the topics carried them."""
+    states: dict[int, np.ndarray] = {}
+    errors: list[np.ndarray] = []
+    monitor = graph.node("monitor")
+    monitor.create_subscription(
+        JointState, "joint_states", lambda m: states.setdefault(time_ns(m.header.stamp), np.array(m.position)), 100
+    )
+    monitor.create_subscription(Float64MultiArray, "task_error", lambda m: errors.append(np.array(m.data)), 100)
+    sim = graph.add(RobotSimNode, mode="lockstep", enforce_joint_limits=False, **example.sim)
+    graph.add(KinematicControllerNode, use_sim_time=True, **example.controller)
+    graph.add(PUBLISHERS[example.publisher], use_sim_time=True, **example.publisher_parameters)
+    graph.spin_until(lambda: sim.sim.steps >= example.cycles, 120, f"{example.cycles} lockstep steps")
+    graph.spin_until(lambda: len(states) > example.cycles, 10, "the last joint_states")
+    dt_ns = sim.sim.dt_ns
+    positions = np.array([states[k * dt_ns] for k in range(example.cycles + 1)])
+    return positions, np.array(errors[: example.cycles]), sim
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLES))
+def test_lockstep_graph_equals_the_core_loop(graph, name):
+    example = EXAMPLES[name]
+    expected = run_in_core(example)
+    positions, task_values, _ = run_lockstep_graph(graph, example)
+    np.testing.assert_allclose(positions, expected.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(task_values, expected.task_values, rtol=0, atol=1e-9)
