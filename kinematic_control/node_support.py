@@ -194,7 +194,10 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     executor.add_node(node)
     gc.freeze()  # the start-up objects are long-lived; keep the collector off them
     try:
-        executor.spin()
+        # EventsExecutor.spin() with no timeout never wakes in this rclpy (7.1.6), not even
+        # for timers or SIGINT; spin_once with a finite timeout does.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -31,7 +31,7 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
     """values as a float array of `size` finite numbers, or `CommandRejected` with the reason."""
     try:
         vector = np.asarray(values, dtype=float)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, OverflowError) as error:
         raise CommandRejected(f"{what} is not a list of numbers: {error}") from error
     if vector.ndim != 1 or vector.size != size:
         raise CommandRejected(f"{what} has {vector.size} values, the robot has {size} joints")
