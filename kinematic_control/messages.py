@@ -5,6 +5,8 @@ No rclpy here: message classes only, so the conversions are unit-tested like the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 from builtin_interfaces.msg import Duration, Time
@@ -33,18 +35,15 @@ def time_ns(stamp: Time | Duration) -> int:
 
 def float_array(values: np.ndarray, label: str = "") -> Float64MultiArray:
     """A Float64MultiArray of one dimension (the forward_command_controller layout when unlabelled)."""
-    message = Float64MultiArray(data=[float(v) for v in values])
+    message = Float64MultiArray(data=np.asarray(values, dtype=float).tolist())
     if label:
         message.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
     return message
 
 
-def _vector3(v: Vector3) -> np.ndarray:
-    return np.array([v.x, v.y, v.z])
-
-
 def _to_vector3(v: np.ndarray) -> Vector3:
-    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    x, y, z = v.tolist()
+    return Vector3(x=x, y=y, z=z)
 
 
 def rotation_from_quaternion(q: Quaternion) -> np.ndarray:
@@ -52,15 +51,20 @@ def rotation_from_quaternion(q: Quaternion) -> np.ndarray:
     coefficients = np.array([q.x, q.y, q.z, q.w])
     if not np.all(np.isfinite(coefficients)):
         raise MessageRejected("the orientation quaternion has non-finite values")
-    norm = np.linalg.norm(coefficients)
+    return _unit_rotation(coefficients)
+
+
+def _unit_rotation(coefficients: np.ndarray) -> np.ndarray:
+    """R from finite quaternion coefficients (x, y, z, w)."""
+    norm = math.sqrt(coefficients @ coefficients)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise MessageRejected(f"the orientation quaternion is not unit (norm {norm:.6g})")
     return pin.Quaternion(coefficients / norm).toRotationMatrix()
 
 
 def quaternion_from_rotation(rotation: np.ndarray) -> Quaternion:
-    coefficients = pin.Quaternion(rotation).coeffs()  # x, y, z, w
-    return Quaternion(x=coefficients[0], y=coefficients[1], z=coefficients[2], w=coefficients[3])
+    x, y, z, w = pin.Quaternion(rotation).coeffs().tolist()
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def _finite(array: np.ndarray, what: str) -> np.ndarray:
@@ -106,7 +110,8 @@ def reference_message(
 def reference_samples(message: MultiDOFJointTrajectory) -> list[tuple[int, PoseReference]]:
     """(time [ns], sample) of every point: header.stamp + time_from_start.
 
-    Only the first transform of each point is read (one frame per reference stream).
+    Only the first transform of each point is read (one frame per reference stream); a
+    point without velocities or accelerations has zero ones.
     """
     if not message.points:
         raise MessageRejected("the reference has no points")
@@ -115,26 +120,20 @@ def reference_samples(message: MultiDOFJointTrajectory) -> list[tuple[int, PoseR
     for index, point in enumerate(message.points):
         if not point.transforms:
             raise MessageRejected(f"reference point {index} has no transform")
-        transform = point.transforms[0]
-        position = _finite(_vector3(transform.translation), f"reference point {index}'s position")
-        linear_velocity = angular_velocity = np.zeros(3)
-        if point.velocities:
-            linear_velocity = _finite(_vector3(point.velocities[0].linear), f"reference point {index}'s twist")
-            angular_velocity = _finite(_vector3(point.velocities[0].angular), f"reference point {index}'s twist")
-        linear_acceleration = angular_acceleration = np.zeros(3)
-        if point.accelerations:
-            linear_acceleration = _finite(_vector3(point.accelerations[0].linear), f"point {index}'s acceleration")
-            angular_acceleration = _finite(_vector3(point.accelerations[0].angular), f"point {index}'s acceleration")
+        translation, rotation = point.transforms[0].translation, point.transforms[0].rotation
+        numbers = [translation.x, translation.y, translation.z, rotation.x, rotation.y, rotation.z, rotation.w]
+        for twists in (point.velocities, point.accelerations):
+            if twists:
+                linear, angular = twists[0].linear, twists[0].angular
+                numbers += [linear.x, linear.y, linear.z, angular.x, angular.y, angular.z]
+            else:
+                numbers += [0.0] * 6
+        values = _finite(np.array(numbers), f"reference point {index}")
         samples.append(
             (
                 stamp + time_ns(point.time_from_start),
                 PoseReference(
-                    position,
-                    rotation_from_quaternion(transform.rotation),
-                    linear_velocity,
-                    angular_velocity,
-                    linear_acceleration,
-                    angular_acceleration,
+                    values[0:3], _unit_rotation(values[3:7]), values[7:10], values[10:13], values[13:16], values[16:19]
                 ),
             )
         )

@@ -38,7 +38,3 @@ class PoseReference:
         matrix[:3, :3] = self.rotation
         matrix[:3, 3] = self.position
         return matrix
-
-    def axes_rates(self) -> np.ndarray:
-        """d/dt of [x_d y_d z_d] = S(omega_d) R_d (3 x 3, columns are the axes' rates)."""
-        return np.cross(self.angular_velocity, self.rotation, axisa=0, axisb=0, axisc=0)

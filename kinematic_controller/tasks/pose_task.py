@@ -11,9 +11,11 @@ from kinematic_controller.tasks.task import Task, TaskEvaluation
 AXES = "xyz"
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    """S(v), with S(v) w = v x w."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (np.cross costs ten times more on vectors this small)."""
+    a1, a2, a3 = a.tolist()
+    b1, b2, b3 = b.tolist()
+    return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
 
 
 class PoseTask(Task):
@@ -58,22 +60,23 @@ class PoseTask(Task):
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
         pose = kinematics.pose(self.frame_id)
         jacobian = kinematics.jacobian(self.frame_id)
-        rows = self._position_rows
-        value = [pose.position[rows] - reference.position[rows]]
-        task_jacobian = [jacobian[rows, :]]
-        feedforward = [-reference.linear_velocity[rows]]
-        if self._axis_columns:
-            axes_rates = reference.axes_rates()
-            angular_jacobian = jacobian[3:, :]
-            for column in self._axis_columns:
-                a_e = pose.rotation[:, column]
-                a_d = reference.rotation[:, column]
-                value.append([1.0 - a_d @ a_e])
-                task_jacobian.append((a_d @ skew(a_e) @ angular_jacobian)[np.newaxis, :])
-                feedforward.append([-(axes_rates[:, column] @ a_e)])
-        return TaskEvaluation(
-            np.concatenate(value), np.vstack(task_jacobian), np.concatenate(feedforward)
-        )
+        rows, columns = self._position_rows, self._axis_columns
+        count = len(rows)
+        value = np.empty(self.dimension)
+        task_jacobian = np.empty((self.dimension, jacobian.shape[1]))
+        feedforward = np.empty(self.dimension)
+        value[:count] = pose.position[rows] - reference.position[rows]
+        task_jacobian[:count] = jacobian[rows]
+        feedforward[:count] = -reference.linear_velocity[rows]
+        angular_jacobian = jacobian[3:]
+        for row, column in enumerate(columns, start=count):
+            a_e = pose.rotation[:, column]
+            a_d = reference.rotation[:, column]
+            value[row] = 1.0 - a_d @ a_e
+            # a_d^T S(a_e) J_w = (a_d x a_e)^T J_w;  d a_d/dt = omega_d x a_d
+            task_jacobian[row] = cross(a_d, a_e) @ angular_jacobian
+            feedforward[row] = -(cross(reference.angular_velocity, a_d) @ a_e)
+        return TaskEvaluation(value, task_jacobian, feedforward)
 
     def __repr__(self) -> str:
         return f"PoseTask(frame={self.frame!r}, components={list(self.component_names)})"
