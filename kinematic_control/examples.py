@@ -51,8 +51,13 @@ def _example_2(name: str, control: dict[str, Any]) -> Example:
         1200,
         {"robot": "kuka_kr5", "task": "position_and_axis", "aligned_axis": "z", **control},
         "circle_publisher",
-        {"radius": 0.2, "center": [0.0, 0.6, 0.6], "angular_speed": float(np.pi / 2), "plane": "xz",
-         "fixed_axis": [0.0, 1.0, 0.0]},
+        {
+            "radius": 0.2,
+            "center": [0.0, 0.6, 0.6],
+            "angular_speed": float(np.pi / 2),
+            "plane": "xz",
+            "fixed_axis": [0.0, 1.0, 0.0],
+        },
     )
 
 
@@ -82,7 +87,9 @@ def law_for(example: Example, robot: RobotModel) -> KinematicControlLaw:
     values = example.controller
     task = make_task(robot, values["task"], robot.default_end_effector, values.get("aligned_axis", "z"))
     control_function = make_control_function(
-        values["control_function"], values.get("gain", 2.0), values.get("saturation", 0.25),
+        values["control_function"],
+        values.get("gain", 2.0),
+        values.get("saturation", 0.25),
         values.get("tolerance", 0.01),
     )
     return KinematicControlLaw(task, control_function)

@@ -22,9 +22,7 @@ class JointOrder:
     def positions(self, message: JointState) -> np.ndarray:
         names = tuple(message.name)
         if len(message.position) != len(names):
-            raise MessageRejected(
-                f"joint_states has {len(names)} names and {len(message.position)} positions"
-            )
+            raise MessageRejected(f"joint_states has {len(names)} names and {len(message.position)} positions")
         if self._cache is None or self._cache[0] != names:
             index = {name: i for i, name in enumerate(names)}
             missing = [name for name in self.joint_names if name not in index]

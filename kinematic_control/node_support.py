@@ -72,9 +72,7 @@ class ParameterSpec:
 
 ROBOT_PARAMETERS = (
     ParameterSpec("robot", "kuka_kr5", "A shipped robot by name (config/robots/<name>.urdf).", read_only=True),
-    ParameterSpec(
-        "robot_description_file", "", "Path of a URDF file; overrides 'robot'.", read_only=True
-    ),
+    ParameterSpec("robot_description_file", "", "Path of a URDF file; overrides 'robot'.", read_only=True),
     ParameterSpec(
         "robot_description", "", "URDF text; overrides 'robot' and 'robot_description_file'.", read_only=True
     ),
@@ -153,9 +151,7 @@ class Diagnostics:
         report: returns (level, message, values) when called.
     """
 
-    def __init__(
-        self, node: Node, report: Callable[[], tuple[int, str, dict[str, Any]]], period: float = 1.0
-    ) -> None:
+    def __init__(self, node: Node, report: Callable[[], tuple[int, str, dict[str, Any]]], period: float = 1.0) -> None:
         self._node = node
         self._report = report
         self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", 10)

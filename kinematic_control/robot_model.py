@@ -102,8 +102,7 @@ class RobotModel:
         """The pinocchio id of a frame; `UnknownFrame` names the frames there are."""
         if not self.model.existFrame(name):
             raise UnknownFrame(
-                f"robot '{self.name}' has no frame '{name}'; its frames are "
-                + ", ".join(self.frame_names[1:])
+                f"robot '{self.name}' has no frame '{name}'; its frames are " + ", ".join(self.frame_names[1:])
             )
         return self.model.getFrameId(name)
 

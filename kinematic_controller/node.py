@@ -49,16 +49,19 @@ from kinematic_controller.reference_buffer import ReferenceBuffer
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
     ParameterSpec("task", "pose", "The task function r(q, t).", choices=TASKS),
-    ParameterSpec("aligned_axis", "z", "For task position_and_axis: the frame axis aligned with the reference's.",
-                  choices=("x", "y", "z")),
+    ParameterSpec(
+        "aligned_axis",
+        "z",
+        "For task position_and_axis: the frame axis aligned with the reference's.",
+        choices=("x", "y", "z"),
+    ),
     ParameterSpec("control_function", "linear", "F(r), per component.", choices=CONTROL_FUNCTIONS),
     ParameterSpec("gain", 2.0, "K of F(r) = -K r [1/s].", minimum=1e-9, maximum=1e6),
     ParameterSpec("saturation", 0.25, "A of the saturated F [unit of r per s].", minimum=1e-9, maximum=1e6),
     ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
     ParameterSpec("damping", DEFAULT_DAMPING, "eps of the damped pseudoinverse.", minimum=1e-12, maximum=1e6),
     ParameterSpec("output_interface", "velocity", "The robot interface commanded.", choices=("velocity",)),
-    ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.",
-                  minimum=0.0, maximum=1e6),
+    ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.", minimum=0.0, maximum=1e6),
 )
 
 TARGET_POSE, REFERENCE = "target_pose", "reference"

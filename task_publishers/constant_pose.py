@@ -23,9 +23,17 @@ from task_publishers.trajectories import ConstantPose, offset_pose
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("position", [0.0, 0.0, 0.0], "s_d [m], or the offset in world axes when relative."),
-    ParameterSpec("orientation_rpy", [0.0, 0.0, 0.0], "Roll, pitch, yaw [rad] of R_d, or about the frame's own axes when relative."),
-    ParameterSpec("relative_to_start", False, "Offset the start pose of the end effector instead of an absolute pose.",
-                  read_only=True),
+    ParameterSpec(
+        "orientation_rpy",
+        [0.0, 0.0, 0.0],
+        "Roll, pitch, yaw [rad] of R_d, or about the frame's own axes when relative.",
+    ),
+    ParameterSpec(
+        "relative_to_start",
+        False,
+        "Offset the start pose of the end effector instead of an absolute pose.",
+        read_only=True,
+    ),
 )
 
 

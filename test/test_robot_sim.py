@@ -85,7 +85,10 @@ def test_lockstep_sim_steps_once_per_good_command_and_survives_bad_ones(graph):
     probe.create_subscription(JointState, "joint_states", states.append, 10)
     probe.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
     probe.create_subscription(
-        String, "robot_description", descriptions.append, QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        String,
+        "robot_description",
+        descriptions.append,
+        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
     )
     commands = probe.create_publisher(Float64MultiArray, "velocity_commands", 10)
     graph.spin_until(lambda: commands.get_subscription_count() > 0 and states, 10, "the sim's first state")

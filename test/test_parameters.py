@@ -1,0 +1,72 @@
+"""Parameters: the shipped YAML files load, bad values are refused with a reason, nothing half-applied."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from processes import executable, ros_args
+from rclpy.parameter import Parameter
+
+from kinematic_controller.node import KinematicControllerNode
+from robot_sim.node import RobotSimNode
+from task_publishers.circle import CirclePublisherNode
+from task_publishers.constant_pose import ConstantPosePublisherNode
+
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+NODES = {
+    "robot_sim": RobotSimNode,
+    "kinematic_controller": KinematicControllerNode,
+    "constant_pose_publisher": ConstantPosePublisherNode,
+    "circle_publisher": CirclePublisherNode,
+}
+
+
+@pytest.mark.parametrize("name", sorted(NODES))
+def test_each_shipped_parameter_file_loads_into_its_node(graph, name):
+    path = CONFIG / f"{name}.yaml"
+    expected = yaml.safe_load(path.read_text())[name]["ros__parameters"]
+    node = NODES[name](context=graph.context, cli_args=["--ros-args", "--params-file", str(path)])
+    graph.nodes.append(node)
+    for key, value in expected.items():
+        assert node.get_parameter(key).value == pytest.approx(value), key
+        assert node.describe_parameter(key).description, f"{key} has no description"
+
+
+def test_live_changes_are_checked_and_applied_whole(graph):
+    controller = graph.add(KinematicControllerNode)
+    law = controller.law
+    refused = controller.set_parameters_atomically(
+        [Parameter("gain", value=5.0), Parameter("end_effector_frame", value="gripper")]
+    )
+    assert not refused.successful and "gripper" in refused.reason
+    assert controller.law is law and controller.get_parameter("gain").value == 2.0
+    assert not controller.set_parameters([Parameter("damping", value=-1.0)])[0].successful
+    assert not controller.set_parameters([Parameter("task", value="orientation")])[0].successful
+    assert not controller.set_parameters([Parameter("robot", value="two_link_planar")])[0].successful
+    assert controller.law is law
+    assert controller.set_parameters([Parameter("task", value="position"), Parameter("gain", value=5.0)])
+    assert controller.law.task.dimension == 3 and controller.law.control_function.gain == 5.0
+
+
+@pytest.mark.process
+@pytest.mark.parametrize(
+    ("executable_name", "parameters", "reason"),
+    [
+        ("robot_sim", {"mode": "fast"}, "mode must be one of"),
+        ("robot_sim", {"robot": "r2d2"}, "no shipped robot 'r2d2'"),
+        ("robot_sim", {"initial_positions": "[0.0, 1.0]"}, "initial_positions has 2 values"),
+        ("kinematic_controller", {"end_effector_frame": "gripper"}, "no frame 'gripper'"),
+        ("kinematic_controller", {"damping": -1.0}, "damping"),
+        ("circle_publisher", {"center": "[0.0, 1.0]"}, "center must be 3"),
+    ],
+)
+def test_an_executable_with_a_bad_parameter_exits_with_one_line_reason(executable_name, parameters, reason):
+    result = subprocess.run(
+        [executable(executable_name), *ros_args(**parameters)], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode != 0
+    assert reason in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr, result.stderr
