@@ -20,9 +20,6 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -30,7 +27,7 @@ from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLi
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
 
-from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
+from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, run_node
 
 DEFAULT_TOPICS = [
     "joint_states",
@@ -219,34 +216,8 @@ class BagRecorder(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Record until SIGINT/SIGTERM (rclpy's handlers shut the context down), then close the bag."""
-    rclpy.init(args=args)
-    try:
-        recorder = BagRecorder()
-    except (ValueError, ParameterException) as error:
-        print(f"error: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor()
-    executor.add_node(recorder)
-    try:
-        # spin_once in a loop: EventsExecutor.spin() of rclpy 7.1.6 does not return when a
-        # signal shuts the context down (it keeps a core busy instead); spin_once raises.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # A callback (discovery, diagnostics) that ran into the context a signal had just
-        # shut down raises RCLError; that is the end of the run, not a failure of it.
-        if rclpy.ok():
-            raise
-    finally:
-        recorder.close()
-        executor.shutdown()
-        recorder.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Record until SIGINT/SIGTERM; destroying the node closes the bag."""
+    return run_node(BagRecorder, args)
 
 
 if __name__ == "__main__":

@@ -15,26 +15,26 @@ import argparse
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import IO
 
 import numpy as np
 
+from kinematic_control.examples import EXAMPLES
 from kinematic_control.isolation import isolate_ros
+from kinematic_control.processes import Process, ros_args, stop
 
-PACKAGE = "kinematic_control"
 TOLERANCE = 1e-3
 PRINT_PERIOD = 0.25  # seconds of run time between two printed lines
 TAIL_AFTER_CONVERGENCE = 0.5  # seconds recorded after convergence, so the figure shows it settled
 STOP_WAIT = 3.0  # seconds a process has to exit after SIGINT before it is killed
 
+EXAMPLE = EXAMPLES["example1_linear"]
 PROCESSES = {
-    "robot_sim": ["-p", "robot:=kuka_kr5", "-p", "mode:=realtime", "-p", "dt:=0.01"],
-    "kinematic_controller": ["-p", "task:=pose", "-p", "control_function:=linear", "-p", "gain:=2.0"],
-    "constant_pose_publisher": ["-p", "relative_to_start:=true", "-p", "position:=[-0.3, 0.2, -0.3]"],
+    "robot_sim": ros_args(mode="realtime", **EXAMPLE.sim),
+    "kinematic_controller": ros_args(**EXAMPLE.controller),
+    EXAMPLE.publisher: ros_args(**EXAMPLE.publisher_parameters),
 }
 #: What the demo writes into its output directory; only such a directory is removed.
 OUTPUTS = {"bag", "example1.png", *(f"{name}.log" for name in PROCESSES)}
@@ -42,23 +42,6 @@ OUTPUTS = {"bag", "example1.png", *(f"{name}.log" for name in PROCESSES)}
 
 class DemoError(Exception):
     """The demo cannot run or did not succeed; the text says why."""
-
-
-def find_executable(name: str) -> Path:
-    """The package's executable: in a colcon install <prefix>/lib/kinematic_control/<name>,
-    else next to this Python (a venv's bin)."""
-    try:
-        from ament_index_python.packages import get_package_prefix
-
-        candidate = Path(get_package_prefix(PACKAGE)) / "lib" / PACKAGE / name
-        if candidate.is_file() and os.access(candidate, os.X_OK):
-            return candidate
-    except (ImportError, LookupError, OSError, ValueError):
-        pass  # no ament index, or the package is not in it
-    candidate = Path(sys.executable).parent / name
-    if candidate.is_file() and os.access(candidate, os.X_OK):
-        return candidate
-    raise DemoError(f"cannot find the executable '{name}' (not in the ament index, not next to {sys.executable})")
 
 
 def prepare_output(output: Path) -> None:
@@ -71,48 +54,6 @@ def prepare_output(output: Path) -> None:
             raise DemoError(f"{output} holds files the demo did not write ({', '.join(foreign[:5])}); not removing it")
         shutil.rmtree(output)
     output.mkdir(parents=True)
-
-
-class Process:
-    """One executable of the graph, its output into a log file."""
-
-    def __init__(self, name: str, arguments: list[str], log_dir: Path) -> None:
-        self.name = name
-        self.log_path = log_dir / f"{name}.log"
-        self._log: IO[bytes] = open(self.log_path, "wb")  # noqa: SIM115 - closed in stop()
-        environment = dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
-        self.popen = subprocess.Popen(
-            [str(find_executable(name)), "--ros-args", *arguments],
-            stdin=subprocess.DEVNULL,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            env=environment,
-        )
-
-    def exited(self) -> int | None:
-        return self.popen.poll()
-
-    def tail(self, lines: int = 15) -> str:
-        text = self.log_path.read_text(errors="replace").splitlines()[-lines:]
-        return "\n".join(f"  {line}" for line in text) or "  (no output)"
-
-
-def stop(processes: list[Process]) -> list[str]:
-    """SIGINT to all, a bounded wait, then SIGKILL; the names of those that had to be killed."""
-    for process in processes:
-        if process.exited() is None:
-            process.popen.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + STOP_WAIT
-    killed = []
-    for process in processes:
-        try:
-            process.popen.wait(timeout=max(deadline - time.monotonic(), 0.0))
-        except subprocess.TimeoutExpired:
-            process.popen.kill()
-            process.popen.wait()
-            killed.append(process.name)
-        process._log.close()
-    return killed
 
 
 class Monitor:
@@ -233,7 +174,7 @@ def run(output: Path, timeout: float) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         failure = "interrupted"
     finally:
-        killed = stop(processes)
+        killed = stop(processes, STOP_WAIT)
         recorder.close()
         executor.shutdown()
         recorder.destroy_node()
@@ -273,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
     try:
         return run(Path(arguments.output), arguments.timeout)
-    except DemoError as error:
+    except (DemoError, FileNotFoundError) as error:
         print(f"demo: error: {error} (ROS_DOMAIN_ID={domain})", file=sys.stderr)
         return 2
 

@@ -196,6 +196,11 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
             executor.spin_once(timeout_sec=1.0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A callback that was publishing when a signal shut the context down fails on the
+        # dead context (RCLError, or pybind11's RuntimeError); that is the shutdown, not a fault.
+        if rclpy.ok():
+            raise
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -63,6 +63,8 @@ class ConstantPosePublisherNode(ReferencePublisherNode):
             self.trajectory = offset_pose(self.start_pose, position, rpy)
 
     def on_start_state(self, message: JointState) -> None:
+        if self.trajectory is not None:
+            return  # states already queued when the subscription was destroyed
         try:
             q = self.joint_order.positions(message)
             frame = self.parameter_values["end_effector_frame"] or self.robot.default_end_effector

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from processes import executable, logs, ros_args, running
+from processes import logs, ros_args, running
 from sensor_msgs.msg import JointState
 
 from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
@@ -31,10 +31,10 @@ def test_realtime_processes_reach_example_1_pose_within_5_seconds(graph, tmp_pat
         lambda m: states.append((time_ns(m.header.stamp), np.array(m.position), np.array(m.velocity))),
         1000,
     )
-    sim = {"robot_sim": [executable("robot_sim"), *ros_args(mode="realtime", **example.sim)]}
+    sim = {"robot_sim": ros_args(mode="realtime", **example.sim)}
     control = {
-        "kinematic_controller": [executable("kinematic_controller"), *ros_args(**example.controller)],
-        example.publisher: [executable(example.publisher), *ros_args(**example.publisher_parameters)],
+        "kinematic_controller": ros_args(**example.controller),
+        example.publisher: ros_args(**example.publisher_parameters),
     }
     with running(sim, tmp_path) as sim_process, running(control, tmp_path) as control_processes:
         try:
@@ -50,7 +50,7 @@ def test_realtime_processes_reach_example_1_pose_within_5_seconds(graph, tmp_pat
             graph.spin_for(0.5)  # it must stay there
         except AssertionError as failure:
             raise AssertionError(f"{failure}\n{logs(tmp_path)}") from None
-        alive = {name: p.poll() is None for name, p in {**sim_process, **control_processes}.items()}
+        alive = {name: p.exited() is None for name, p in {**sim_process, **control_processes}.items()}
     assert all(alive.values()), f"a process died: {alive}\n{logs(tmp_path)}"
     moving = next(i for i, (_, _, velocity) in enumerate(states) if np.any(velocity))
     errors = np.array([error(q) for _, q, _ in states[moving:]])
