@@ -1,0 +1,63 @@
+"""Run every benchmark, print the report and write results/bench.json.
+
+    python -m benchmarks [--output results/bench.json] [name ...]
+
+Names: control_cycle, lockstep_graph, realtime_jitter (default: all). The figures are speeds on this
+machine at this moment: the report records the load average, since other processes on
+the machine slow every figure down.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import benchmarks
+from benchmarks import control_cycle, lockstep_graph, realtime_jitter
+from benchmarks.report import machine, render, write_json
+
+BENCHMARKS = {"control_cycle": control_cycle, "lockstep_graph": lockstep_graph, "realtime_jitter": realtime_jitter}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help=f"benchmarks to run, among {', '.join(BENCHMARKS)} (default: all)")
+    parser.add_argument("--output", type=Path, default=Path("results/bench.json"), help="the JSON file written")
+    arguments = parser.parse_args(argv)
+    names = arguments.names or list(BENCHMARKS)
+    unknown = [name for name in names if name not in BENCHMARKS]
+    if unknown:
+        parser.error(f"unknown benchmark(s) {', '.join(unknown)}; there are {', '.join(BENCHMARKS)}")
+    context = machine()
+    context["ros_domain_id"] = benchmarks.DOMAIN_ID
+    print(f"benchmarks on {context['cpus']} CPUs, load average {context['load_average_1min']:.2f}, "
+          f"commit {context['git_commit'] or '?'}, ROS_DOMAIN_ID {benchmarks.DOMAIN_ID}")
+    if context["load_average_1min"] > 0.5:
+        print("  (the machine is busy: other processes slow these figures down)")
+    print()
+    results: dict[str, object] = {"machine": context, "benchmarks": {}}
+    targets = []
+    for name in names:
+        started = time.monotonic()
+        section = BENCHMARKS[name].run()
+        section["duration_s"] = time.monotonic() - started
+        results["benchmarks"][name] = section
+        targets += section.get("targets", [])
+        print(render(section))
+        if name == "lockstep_graph":
+            print()
+            print(lockstep_graph.render_details(section))
+        print(f"  ({section['duration_s']:.1f} s)")
+        print()
+    context["load_average_1min_after"] = os.getloadavg()[0]
+    met = sum(t["met"] for t in targets)
+    print(f"targets met: {met} of {len(targets)}")
+    write_json(arguments.output, results)
+    print(f"wrote {arguments.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
