@@ -32,8 +32,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown benchmark(s) {', '.join(unknown)}; there are {', '.join(BENCHMARKS)}")
     context = machine()
     context["ros_domain_id"] = benchmarks.DOMAIN_ID
-    print(f"benchmarks on {context['cpus']} CPUs, load average {context['load_average_1min']:.2f}, "
-          f"commit {context['git_commit'] or '?'}, ROS_DOMAIN_ID {benchmarks.DOMAIN_ID}")
+    print(
+        f"benchmarks on {context['cpus']} CPUs, load average {context['load_average_1min']:.2f}, "
+        f"commit {context['git_commit'] or '?'}, ROS_DOMAIN_ID {benchmarks.DOMAIN_ID}"
+    )
     if context["load_average_1min"] > 0.5:
         print("  (the machine is busy: other processes slow these figures down)")
     print()

@@ -42,8 +42,13 @@ UAIBOT_WARMUP = 50
 TARGET_US = 15.0
 SEED = 20261214
 
-COLUMNS = [("label", "what (per call)"), ("median_us", "median us"), ("p90_us", "p90 us"),
-           ("p99_us", "p99 us"), ("count", "calls")]
+COLUMNS = [
+    ("label", "what (per call)"),
+    ("median_us", "median us"),
+    ("p90_us", "p90 us"),
+    ("p99_us", "p99 us"),
+    ("count", "calls"),
+]
 
 
 def time_calls(
@@ -122,13 +127,28 @@ def ours(configurations: np.ndarray) -> list[dict[str, Any]]:
 
     return [
         measure("ours: cycle = update + compute", cycle, rows, WARMUP),
-        measure("  same, interleaved with a reference message round trip", cycle, rows[:INTERLEAVED_CYCLES],
-                WARMUP // 10, before=other_work),
+        measure(
+            "  same, interleaved with a reference message round trip",
+            cycle,
+            rows[:INTERLEAVED_CYCLES],
+            WARMUP // 10,
+            before=other_work,
+        ),
         measure("  update (FK + joint Jacobians)", kinematics.update, rows, WARMUP),
-        measure("  compute (after update)", lambda _: law.compute(kinematics, reference), rows, WARMUP,
-                before=kinematics.update),
-        measure("    task evaluate (r, J_r, dr/dt)", lambda _: task.evaluate(kinematics, reference), rows, WARMUP,
-                before=kinematics.update),
+        measure(
+            "  compute (after update)",
+            lambda _: law.compute(kinematics, reference),
+            rows,
+            WARMUP,
+            before=kinematics.update,
+        ),
+        measure(
+            "    task evaluate (r, J_r, dr/dt)",
+            lambda _: task.evaluate(kinematics, reference),
+            rows,
+            WARMUP,
+            before=kinematics.update,
+        ),
         measure("    F(r) - dr/dt", lambda e: control_function(e.value) - e.feedforward, evaluations, WARMUP),
         measure("    damped solve", lambda a: damped_pinv_solve(a[0], a[1], damping), solve_arguments, WARMUP),
         measure("  (timer + call overhead)", lambda _: None, rows, WARMUP),
@@ -178,8 +198,14 @@ def uaibot_rows(configurations: np.ndarray) -> tuple[list[dict[str, Any]], dict[
         warnings.simplefilter("ignore")
         for mode, name in ((None, "default mode (C++, float32)"), ("python", "mode='python' (float64)")):
             jac_geo = (lambda q: arm.jac_geo(q)) if mode is None else (lambda q, m=mode: arm.jac_geo(q, mode=m))
-            rows.append(measure(f"uaibot {name}: jac_geo + r, J_r, dp_inv",
-                                lambda q, m=mode: notes_cycle(q, m), columns, UAIBOT_WARMUP))
+            rows.append(
+                measure(
+                    f"uaibot {name}: jac_geo + r, J_r, dp_inv",
+                    lambda q, m=mode: notes_cycle(q, m),
+                    columns,
+                    UAIBOT_WARMUP,
+                )
+            )
             rows.append(measure("  jac_geo alone", jac_geo, columns, UAIBOT_WARMUP))
     return rows, agreement
 

@@ -67,10 +67,17 @@ SPIN_ONCE_TIMEOUT = 0.05
 TARGET_RTF = 50.0
 LOOPS = ("spin_once", "future")
 
-COLUMNS = [("label", "graph / executor loop"), ("us_per_step", "us/step"), ("best_us_per_step", "best us/step"),
-           ("wall_s", "wall s"),
-           ("rtf", "RTF x"), ("step_median_us", "step med us"), ("step_p99_us", "step p99 us"),
-           ("startup_s", "start-up s"), ("runs", "runs")]
+COLUMNS = [
+    ("label", "graph / executor loop"),
+    ("us_per_step", "us/step"),
+    ("best_us_per_step", "best us/step"),
+    ("wall_s", "wall s"),
+    ("rtf", "RTF x"),
+    ("step_median_us", "step med us"),
+    ("step_p99_us", "step p99 us"),
+    ("startup_s", "start-up s"),
+    ("runs", "runs"),
+]
 
 
 class TimedSim(RobotSimNode):
@@ -137,8 +144,13 @@ def _parameters(values: dict[str, Any]) -> list[Parameter]:
 def example_circle(example: Example) -> Circle:
     """The circle the example's circle_publisher streams, from its parameters."""
     values = example.publisher_parameters
-    return Circle(values["radius"], values["center"], values["angular_speed"], values["plane"],
-                  rotation_with_z_along(np.asarray(values["fixed_axis"], dtype=float)))
+    return Circle(
+        values["radius"],
+        values["center"],
+        values["angular_speed"],
+        values["plane"],
+        rotation_with_z_along(np.asarray(values["fixed_axis"], dtype=float)),
+    )
 
 
 def circle_start_target(example: Example) -> PoseStamped:
@@ -214,8 +226,9 @@ class LockstepGraph:
             self.executor.spin_until_future_complete(done, timeout_sec=RUN_TIMEOUT)
         wall = time.perf_counter() - start
         if not done.done():
-            raise RuntimeError(f"{self.kind} graph, {loop}: {self.sim.sim.steps - self.sim.first} of {steps} steps "
-                               f"in {wall:.1f} s")
+            raise RuntimeError(
+                f"{self.kind} graph, {loop}: {self.sim.sim.steps - self.sim.first} of {steps} steps in {wall:.1f} s"
+            )
         return wall
 
 
@@ -229,8 +242,12 @@ def one_run(kind: str, loop: str) -> dict[str, Any]:
         finally:
             gc.unfreeze()
         intervals = np.diff(graph.sim.stamps) / 1e3
-    return {"wall_s": wall, "startup_s": startup, "step_median_us": float(np.median(intervals)),
-            "step_p99_us": float(np.percentile(intervals, 99))}
+    return {
+        "wall_s": wall,
+        "startup_s": startup,
+        "step_median_us": float(np.median(intervals)),
+        "step_p99_us": float(np.percentile(intervals, 99)),
+    }
 
 
 LABELS = {
@@ -297,23 +314,30 @@ def instrument(graph: LockstepGraph, stopwatch: Stopwatch) -> None:
         name = node.get_name()
         for subscription in node.subscriptions:
             subscription.callback = stopwatch.wrap_message_callback(
-                f"{name}: {_name(subscription.callback)} ({subscription.topic_name})", subscription.callback)
+                f"{name}: {_name(subscription.callback)} ({subscription.topic_name})", subscription.callback
+            )
         for timer in node.timers:
             timer.callback = stopwatch.wrap(f"{name}: timers (diagnostics, resend)", timer.callback)
         for publisher in node.publishers:
-            publisher.publish = stopwatch.wrap(f"{name}:   in callbacks: publish {publisher.topic_name}",
-                                               publisher.publish)
+            publisher.publish = stopwatch.wrap(
+                f"{name}:   in callbacks: publish {publisher.topic_name}", publisher.publish
+            )
         if isinstance(node, KinematicControllerNode):
-            node.kinematics.update = stopwatch.wrap(f"{name}:   in callbacks: Kinematics.update",
-                                                    node.kinematics.update)
-            node.law.compute = stopwatch.wrap(f"{name}:   in callbacks: KinematicControlLaw.compute",
-                                              node.law.compute)
+            node.kinematics.update = stopwatch.wrap(
+                f"{name}:   in callbacks: Kinematics.update", node.kinematics.update
+            )
+            node.law.compute = stopwatch.wrap(f"{name}:   in callbacks: KinematicControlLaw.compute", node.law.compute)
         if isinstance(node, CirclePublisherNode):
             node.trajectory.sample = stopwatch.wrap(f"{name}:   in callbacks: Circle.sample", node.trajectory.sample)
 
 
-BREAKDOWN_COLUMNS = [("label", "where (instrumented run, per-call perf_counter_ns)"), ("calls_per_step", "calls/step"),
-                     ("median_us", "median us/call"), ("us_per_step", "us/step"), ("share_percent", "% of wall")]
+BREAKDOWN_COLUMNS = [
+    ("label", "where (instrumented run, per-call perf_counter_ns)"),
+    ("calls_per_step", "calls/step"),
+    ("median_us", "median us/call"),
+    ("us_per_step", "us/step"),
+    ("share_percent", "% of wall"),
+]
 
 
 def breakdown(kind: str = "full", steps: int = STEPS) -> dict[str, Any]:
@@ -345,18 +369,36 @@ def breakdown(kind: str = "full", steps: int = STEPS) -> dict[str, Any]:
             in_callbacks += total
         if total / steps < 500.0:  # under 0.5 us a step: diagnostics and other timers
             continue
-        rows.append({"label": label, "calls_per_step": values.size / steps, "median_us": float(np.median(values)) / 1e3,
-                     "us_per_step": total / steps / 1e3, "share_percent": 100.0 * total / wall_ns})
+        rows.append(
+            {
+                "label": label,
+                "calls_per_step": values.size / steps,
+                "median_us": float(np.median(values)) / 1e3,
+                "us_per_step": total / steps / 1e3,
+                "share_percent": 100.0 * total / wall_ns,
+            }
+        )
     outside = wall_ns - in_callbacks
-    rows.append({"label": "executor + transport outside callbacks (take, deserialize to Python, dispatch)",
-                 "us_per_step": outside / steps / 1e3, "share_percent": 100.0 * outside / wall_ns})
+    rows.append(
+        {
+            "label": "executor + transport outside callbacks (take, deserialize to Python, dispatch)",
+            "us_per_step": outside / steps / 1e3,
+            "share_percent": 100.0 * outside / wall_ns,
+        }
+    )
     rows.append({"label": "wall (instrumented)", "us_per_step": wall_ns / steps / 1e3, "share_percent": 100.0})
     return {"kind": kind, "wall_s": wall, "rows": rows}
 
 
-MESSAGE_COLUMNS = [("label", "message (per step: sent / taken)"), ("per_step", "sent/taken"),
-                   ("build_us", "build us"), ("serialize_us", "serialize us"), ("deserialize_us", "deserialize us"),
-                   ("parse_us", "our parse us"), ("bytes", "bytes")]
+MESSAGE_COLUMNS = [
+    ("label", "message (per step: sent / taken)"),
+    ("per_step", "sent/taken"),
+    ("build_us", "build us"),
+    ("serialize_us", "serialize us"),
+    ("deserialize_us", "deserialize us"),
+    ("parse_us", "our parse us"),
+    ("bytes", "bytes"),
+]
 
 
 def _median_us(function: Callable[[], object], count: int = 2000) -> float:
@@ -399,31 +441,47 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
         return message
 
     cases = [
-        ("sensor_msgs/JointState (sim -> controller)", 1, joint_state, JointState,
-         lambda m: joint_order.positions(m)),
+        ("sensor_msgs/JointState (sim -> controller)", 1, joint_state, JointState, lambda m: joint_order.positions(m)),
         ("rosgraph_msgs/Clock (sim -> 3 subscriptions)", 3, lambda: Clock(clock=time_msg(stamp)), Clock, None),
-        ("trajectory_msgs/MultiDOFJointTrajectory (reference)", 1,
-         lambda: reference_message(sample, stamp, "base_link", ""), MultiDOFJointTrajectory, reference_samples),
+        (
+            "trajectory_msgs/MultiDOFJointTrajectory (reference)",
+            1,
+            lambda: reference_message(sample, stamp, "base_link", ""),
+            MultiDOFJointTrajectory,
+            reference_samples,
+        ),
         ("std_msgs/Float64MultiArray (velocity_commands)", 1, lambda: float_array(q), Float64MultiArray, None),
-        ("std_msgs/Float64MultiArray (task_error, labelled; no subscriber)", 1,
-         lambda: float_array(q[:4], "position_x,position_y,position_z,axis_z"), Float64MultiArray, None),
+        (
+            "std_msgs/Float64MultiArray (task_error, labelled; no subscriber)",
+            1,
+            lambda: float_array(q[:4], "position_x,position_y,position_z,axis_z"),
+            Float64MultiArray,
+            None,
+        ),
     ]
     rows = []
     for label, per_step, build, message_type, parse in cases:
         message = build()
         data = serialize_message(message)
         received = deserialize_message(data, message_type)
-        rows.append({
-            "label": label,
-            "per_step": per_step,
-            "build_us": _median_us(build),
-            "serialize_us": _median_us(lambda m=message: serialize_message(m)),
-            "deserialize_us": _median_us(lambda d=data, t=message_type: deserialize_message(d, t)),
-            "parse_us": _median_us(lambda p=parse, m=received: p(m)) if parse else "",
-            "bytes": len(data),
-        })
-    rows.append({"label": "Circle.sample (circle_publisher, per /clock)", "per_step": 1,
-                 "build_us": _median_us(lambda: circle.sample(1.23))})
+        rows.append(
+            {
+                "label": label,
+                "per_step": per_step,
+                "build_us": _median_us(build),
+                "serialize_us": _median_us(lambda m=message: serialize_message(m)),
+                "deserialize_us": _median_us(lambda d=data, t=message_type: deserialize_message(d, t)),
+                "parse_us": _median_us(lambda p=parse, m=received: p(m)) if parse else "",
+                "bytes": len(data),
+            }
+        )
+    rows.append(
+        {
+            "label": "Circle.sample (circle_publisher, per /clock)",
+            "per_step": 1,
+            "build_us": _median_us(lambda: circle.sample(1.23)),
+        }
+    )
     return rows
 
 
@@ -451,8 +509,12 @@ def _category(key: tuple[str, int, str]) -> str:
     return "other Python"
 
 
-PROFILE_COLUMNS = [("label", "where (cProfile, one full-graph run)"), ("calls_per_step", "calls/step"),
-                   ("us_per_step", "us/step"), ("share_percent", "% of profiled")]
+PROFILE_COLUMNS = [
+    ("label", "where (cProfile, one full-graph run)"),
+    ("calls_per_step", "calls/step"),
+    ("us_per_step", "us/step"),
+    ("share_percent", "% of profiled"),
+]
 
 
 def profile(steps: int = STEPS) -> dict[str, Any]:
@@ -476,15 +538,22 @@ def profile(steps: int = STEPS) -> dict[str, Any]:
         category[0] += entry[1]
         category[1] += entry[2]
     components = [
-        {"label": name, "calls_per_step": calls / steps, "us_per_step": seconds / steps * 1e6,
-         "share_percent": 100.0 * seconds / total}
+        {
+            "label": name,
+            "calls_per_step": calls / steps,
+            "us_per_step": seconds / steps * 1e6,
+            "share_percent": 100.0 * seconds / total,
+        }
         for name, (calls, seconds) in sorted(categories.items(), key=lambda item: -item[1][1])
     ]
     top = sorted(stats.items(), key=lambda item: -item[1][2])[:12]
     functions = [
-        {"label": name if filename == "~" else f"{name} ({'/'.join(filename.rsplit('/', 2)[-2:])}:{line})",
-         "calls_per_step": entry[1] / steps, "us_per_step": entry[2] / steps * 1e6,
-         "share_percent": 100.0 * entry[2] / total}
+        {
+            "label": name if filename == "~" else f"{name} ({'/'.join(filename.rsplit('/', 2)[-2:])}:{line})",
+            "calls_per_step": entry[1] / steps,
+            "us_per_step": entry[2] / steps * 1e6,
+            "share_percent": 100.0 * entry[2] / total,
+        }
         for (filename, line, name), entry in top
     ]
     return {"wall_s": wall, "us_per_step": wall / steps * 1e6, "components": components, "top_functions": functions}
@@ -498,8 +567,10 @@ def run(details: bool = True) -> dict[str, Any]:
             runs[case].append(one_run(*case))
     rows = [summarize(kind, loop, runs[kind, loop]) for kind, loop in cases]
     by = {(row["kind"], row["loop"]): row for row in rows}
-    targets = [target(f"full graph real-time factor [{loop}]", by["full", loop]["rtf"], TARGET_RTF, "x",
-                      at_most=False) for loop in LOOPS]
+    targets = [
+        target(f"full graph real-time factor [{loop}]", by["full", loop]["rtf"], TARGET_RTF, "x", at_most=False)
+        for loop in LOOPS
+    ]
     notes = []
     for loop in LOOPS:
         full, controller, floor = (by[kind, loop]["us_per_step"] for kind in ("full", "controller", "floor"))
@@ -533,12 +604,17 @@ def run(details: bool = True) -> dict[str, Any]:
 def render_details(section: dict[str, Any]) -> str:
     parts = []
     if "messages" in section:
-        parts += ["== lockstep messages: Python-side cost of each message of a step, measured outside the graph "
-                  "(median of 2000) ==", table(section["messages"], MESSAGE_COLUMNS)]
+        parts += [
+            "== lockstep messages: Python-side cost of each message of a step, measured outside the graph "
+            "(median of 2000) ==",
+            table(section["messages"], MESSAGE_COLUMNS),
+        ]
     if "breakdown" in section:
         result = section["breakdown"]
-        parts += [f"== lockstep breakdown: one instrumented full-graph run, {result['wall_s']:.3f} s wall ==",
-                  table(result["rows"], BREAKDOWN_COLUMNS)]
+        parts += [
+            f"== lockstep breakdown: one instrumented full-graph run, {result['wall_s']:.3f} s wall ==",
+            table(result["rows"], BREAKDOWN_COLUMNS),
+        ]
     if "profile" in section:
         result = section["profile"]
         parts += [

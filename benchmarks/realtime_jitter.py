@@ -35,8 +35,14 @@ EXAMPLE = EXAMPLES["example2_linear"]
 DURATION = 5.0
 STARTUP_TIMEOUT = 30.0
 
-COLUMNS = [("label", "what"), ("count", "count"), ("median_ms", "median ms"), ("p99_ms", "p99 ms"),
-           ("max_ms", "worst ms"), ("late", "late (> 1.5 dt)")]
+COLUMNS = [
+    ("label", "what"),
+    ("count", "count"),
+    ("median_ms", "median ms"),
+    ("p99_ms", "p99 ms"),
+    ("max_ms", "worst ms"),
+    ("late", "late (> 1.5 dt)"),
+]
 
 
 class StampedSim(RobotSimNode):
@@ -66,8 +72,14 @@ class StampedSim(RobotSimNode):
 
 def _row(label: str, values_ns: np.ndarray, late: int | str = "") -> dict[str, Any]:
     values = values_ns / 1e6
-    return {"label": label, "count": int(values.size), "median_ms": float(np.median(values)),
-            "p99_ms": float(np.percentile(values, 99)), "max_ms": float(values.max()), "late": late}
+    return {
+        "label": label,
+        "count": int(values.size),
+        "median_ms": float(np.median(values)),
+        "p99_ms": float(np.percentile(values, 99)),
+        "max_ms": float(values.max()),
+        "late": late,
+    }
 
 
 def run(duration: float = DURATION) -> dict[str, Any]:
@@ -76,9 +88,11 @@ def run(duration: float = DURATION) -> dict[str, Any]:
     executor = EventsExecutor(context=context)
     nodes = []
     try:
+
         def add(factory: Any, **values: Any) -> Any:
-            node = factory(context=context,
-                           parameter_overrides=[Parameter(name, value=value) for name, value in values.items()])
+            node = factory(
+                context=context, parameter_overrides=[Parameter(name, value=value) for name, value in values.items()]
+            )
             nodes.append(node)
             executor.add_node(node)
             return node
@@ -118,8 +132,10 @@ def run(duration: float = DURATION) -> dict[str, Any]:
         "columns": COLUMNS,
         "rows": rows,
         "targets": [],
-        "notes": [f"{len(sim.step_times)} sim steps in {duration:g} s (expected {expected}); "
-                  f"{latencies.size} commands; gc on, start-up objects frozen."],
+        "notes": [
+            f"{len(sim.step_times)} sim steps in {duration:g} s (expected {expected}); "
+            f"{latencies.size} commands; gc on, start-up objects frozen."
+        ],
     }
 
 

@@ -47,8 +47,14 @@ def collector_off() -> Iterator[None]:
 def target(what: str, value: float, limit: float, unit: str, at_most: bool) -> dict[str, Any]:
     """A target line: `what` = value, met if value <= limit (at_most) or >= limit."""
     met = value <= limit if at_most else value >= limit
-    return {"what": what, "value": value, "limit": limit, "unit": unit,
-            "comparison": "<=" if at_most else ">=", "met": bool(met)}
+    return {
+        "what": what,
+        "value": value,
+        "limit": limit,
+        "unit": unit,
+        "comparison": "<=" if at_most else ">=",
+        "met": bool(met),
+    }
 
 
 def _cell(value: Any) -> str:
@@ -85,7 +91,10 @@ def machine() -> dict[str, Any]:
     """Where and when the figures were taken."""
     try:
         commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True,
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
             cwd=Path(__file__).parent,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):

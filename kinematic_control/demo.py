@@ -184,8 +184,9 @@ def run(output: Path, timeout: float) -> int:
         print(f"note: {', '.join(killed)} did not exit within {STOP_WAIT:g} s of SIGINT and were killed")
     for process in processes:
         if process.name not in killed and process.popen.returncode not in (0, -signal.SIGINT):
-            print(f"note: {process.name} exited with code {process.popen.returncode} on SIGINT "
-                  f"(see {process.log_path})")
+            print(
+                f"note: {process.name} exited with code {process.popen.returncode} on SIGINT (see {process.log_path})"
+            )
     if failure:
         sys.stdout.flush()
         print(f"demo failed: {failure}", file=sys.stderr)

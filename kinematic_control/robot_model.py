@@ -141,6 +141,10 @@ class Kinematics:
         pin.updateFramePlacements(model, data)
         self._jacobians.clear()
 
+    def placement(self, frame_id: int) -> pin.SE3:
+        """The frame's pose as pinocchio's SE3 (rotation, translation), read without copying."""
+        return self._data.oMf[frame_id]
+
     def pose(self, frame_id: int) -> FramePose:
         """The frame's pose H = [R s; 0 1] in world coordinates."""
         placement = self._data.oMf[frame_id]

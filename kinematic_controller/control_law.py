@@ -10,8 +10,10 @@ is solved.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from typing import NamedTuple
 
+import eigenpy
 import numpy as np
 
 from kinematic_control.pose_reference import PoseReference
@@ -31,13 +33,22 @@ def damped_pinv_solve(matrix: np.ndarray, b: np.ndarray, damping: float = DEFAUL
         damping: eps > 0.
     """
     rows, columns = matrix.shape
+    # J J^T + eps I (or J^T J + eps I) is symmetric positive definite: Eigen's Cholesky
+    # solves it in half the time of numpy's general LU, most of which is call overhead.
     if rows <= columns:
-        return matrix.T @ np.linalg.solve(matrix @ matrix.T + damping * np.eye(rows), b)
-    return np.linalg.solve(matrix.T @ matrix + damping * np.eye(columns), matrix.T @ b)
+        return matrix.T @ eigenpy.LLT(matrix @ matrix.T + _damping_matrix(rows, damping)).solve(b)
+    return eigenpy.LLT(matrix.T @ matrix + _damping_matrix(columns, damping)).solve(matrix.T @ b)
 
 
-@dataclass(frozen=True)
-class ControlStep:
+@functools.lru_cache(maxsize=64)
+def _damping_matrix(size: int, damping: float) -> np.ndarray:
+    """eps I, made once per size and eps (read-only: it is shared)."""
+    matrix = damping * np.eye(size)
+    matrix.setflags(write=False)
+    return matrix
+
+
+class ControlStep(NamedTuple):
     """What one control cycle computed: the command u (n,) and the task value r (g,)."""
 
     command: np.ndarray

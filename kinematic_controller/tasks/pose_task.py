@@ -11,13 +11,6 @@ from kinematic_controller.tasks.task import Task, TaskEvaluation
 AXES = "xyz"
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two 3-vectors (np.cross costs ten times more on vectors this small)."""
-    a1, a2, a3 = a.tolist()
-    b1, b2, b3 = b.tolist()
-    return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
-
-
 class PoseTask(Task):
     r"""Position components of s_e - s_d and axis terms 1 - a_d^T a_e of one frame.
 
@@ -51,32 +44,36 @@ class PoseTask(Task):
             raise ValueError("a pose task needs at least one position component or aligned axis")
         self.frame = frame
         self.frame_id = robot.frame_id(frame)
-        self._position_rows = [AXES.index(c) for c in position_components]
+        rows = [AXES.index(c) for c in position_components]
+        self._position_indices = rows
+        self._position_rows = slice(0, 3) if rows == [0, 1, 2] else rows  # a slice reads without copying
         self._axis_columns = [AXES.index(c) for c in aligned_axes]
         self.component_names = tuple(f"position_{c}" for c in position_components) + tuple(
             f"axis_{c}" for c in aligned_axes
         )
 
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
-        pose = kinematics.pose(self.frame_id)
+        # Three-vectors in plain floats: numpy's per-call cost dwarfs the arithmetic here.
+        placement = kinematics.placement(self.frame_id)
         jacobian = kinematics.jacobian(self.frame_id)
-        rows, columns = self._position_rows, self._axis_columns
-        count = len(rows)
-        value = np.empty(self.dimension)
-        task_jacobian = np.empty((self.dimension, jacobian.shape[1]))
-        feedforward = np.empty(self.dimension)
-        value[:count] = pose.position[rows] - reference.position[rows]
-        task_jacobian[:count] = jacobian[rows]
-        feedforward[:count] = -reference.linear_velocity[rows]
-        angular_jacobian = jacobian[3:]
-        for row, column in enumerate(columns, start=count):
-            a_e = pose.rotation[:, column]
-            a_d = reference.rotation[:, column]
-            value[row] = 1.0 - a_d @ a_e
-            # a_d^T S(a_e) J_w = (a_d x a_e)^T J_w;  d a_d/dt = omega_d x a_d
-            task_jacobian[row] = cross(a_d, a_e) @ angular_jacobian
-            feedforward[row] = -(cross(reference.angular_velocity, a_d) @ a_e)
-        return TaskEvaluation(value, task_jacobian, feedforward)
+        s_e, s_d = placement.translation.tolist(), reference.position.tolist()
+        ds_d = reference.linear_velocity.tolist()
+        value = [s_e[i] - s_d[i] for i in self._position_indices]
+        feedforward = [-ds_d[i] for i in self._position_indices]
+        rows = [jacobian[self._position_rows]]
+        if self._axis_columns:
+            axes_e, axes_d = placement.rotation.T.tolist(), reference.rotation.T.tolist()
+            w1, w2, w3 = reference.angular_velocity.tolist()
+            crosses = []
+            for column in self._axis_columns:
+                (e1, e2, e3), (d1, d2, d3) = axes_e[column], axes_d[column]
+                c1, c2, c3 = d2 * e3 - d3 * e2, d3 * e1 - d1 * e3, d1 * e2 - d2 * e1
+                value.append(1.0 - (d1 * e1 + d2 * e2 + d3 * e3))
+                crosses.append((c1, c2, c3))
+                # with d a_d/dt = omega_d x a_d:  -(d a_d/dt)^T a_e = -omega_d^T (a_d x a_e)
+                feedforward.append(-(w1 * c1 + w2 * c2 + w3 * c3))
+            rows.append(np.array(crosses) @ jacobian[3:])  # a_d^T S(a_e) J_w = (a_d x a_e)^T J_w
+        return TaskEvaluation(np.array(value), np.concatenate(rows), np.array(feedforward))
 
     def __repr__(self) -> str:
         return f"PoseTask(frame={self.frame!r}, components={list(self.component_names)})"

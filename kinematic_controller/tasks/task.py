@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -11,8 +11,7 @@ from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics
 
 
-@dataclass(frozen=True)
-class TaskEvaluation:
+class TaskEvaluation(NamedTuple):
     """One task function evaluated at (q, t).
 
     Attributes:
