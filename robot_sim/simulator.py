@@ -1,21 +1,47 @@
-"""The simulated robot's core: state, command checks and integration, with no ROS.
+"""The simulated robot's core: state, command checks, the four command interfaces and
+their integration, with no ROS.
 
-The velocity interface is the notes' ideal lower-level controller (000): between two
-cycles the joint velocity equals the last command, so q(t + dt) = q(t) + u dt.
+Interfaces (notes 000), the last command stream received is the active one:
+- velocity: the notes' ideal lower-level controller, qdot = u, so q(t + dt) = q(t) + u dt;
+- position: q goes to q_d (the notes' q = q_d), at most at the joint velocity limits;
+- pose: the end-effector pose H_d; the sim solves IK on its model (a vendor's pose
+  interface) and moves there through the position interface;
+- effort: joint torques tau, and the rigid-body dynamics H(q) qdd + C qd + G = tau - D qd
+  - friction are integrated at sub-steps finer than dt.
+With `drives` (realistic lower-level control, notes 001), velocity and position commands go
+through per-joint cascaded controllers that compute torques for the same dynamics.
+
+Limits: positions stay within [lower, upper], velocities within the velocity limits and
+torques within the effort limits; every clamped command is counted.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import RobotModel
 from kinematic_control.time import seconds
+
+if TYPE_CHECKING:
+    from robot_sim.drives import CascadedDrives
+    from robot_sim.dynamics import RigidBodyDynamics
+    from robot_sim.inverse_kinematics import InverseKinematics
 
 
 class CommandRejected(ValueError):
     """A command the robot refuses; the message is the one-line reason."""
+
+
+class Interface(StrEnum):
+    VELOCITY = "velocity"
+    POSITION = "position"
+    POSE = "pose"
+    EFFORT = "effort"
 
 
 @dataclass
@@ -25,6 +51,30 @@ class CommandCounters:
     accepted: int = 0
     rejected: int = 0
     clamped: int = 0
+
+
+@dataclass
+class InterfaceCounters:
+    """CommandCounters per interface, and their sums."""
+
+    by_interface: dict[Interface, CommandCounters] = field(
+        default_factory=lambda: {interface: CommandCounters() for interface in Interface}
+    )
+
+    def __getitem__(self, interface: Interface) -> CommandCounters:
+        return self.by_interface[interface]
+
+    @property
+    def accepted(self) -> int:
+        return sum(c.accepted for c in self.by_interface.values())
+
+    @property
+    def rejected(self) -> int:
+        return sum(c.rejected for c in self.by_interface.values())
+
+    @property
+    def clamped(self) -> int:
+        return sum(c.clamped for c in self.by_interface.values())
 
 
 def checked_vector(values: object, size: int, what: str) -> np.ndarray:
@@ -42,15 +92,19 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
 
 
 class SimulatedRobot:
-    """A robot whose joint velocity follows the command exactly, integrated with step dt.
+    """A robot with velocity, position, pose and effort interfaces, stepped by dt.
 
     Args:
-        robot: the model (joint order and limits).
-        dt: integration step [s], > 0.
+        robot: the model (joint order, limits, inertias).
+        dt: step [s], > 0.
         initial_positions: q(0); default the robot's own.
-        enforce_limits: clamp commanded velocities to the velocity limits and positions to
-            the position limits (a real robot's drives do); False gives the notes' ideal
-            integrator, which UAIBot's examples assume.
+        enforce_limits: keep q, qdot and tau within the URDF limits (a real robot's drives
+            do); False gives the notes' ideal integrator, which UAIBot's examples assume
+            (the velocity and position interfaces are then not clamped).
+        dynamics: the rigid-body model; needed by the effort interface, the drives and the
+            effort watchdog's gravity-compensated hold.
+        inverse_kinematics: the solver of the pose interface.
+        drives: per-joint cascaded control for the velocity and position interfaces.
     """
 
     def __init__(
@@ -59,15 +113,23 @@ class SimulatedRobot:
         dt: float,
         initial_positions: np.ndarray | None = None,
         enforce_limits: bool = True,
+        dynamics: RigidBodyDynamics | None = None,
+        inverse_kinematics: InverseKinematics | None = None,
+        drives: CascadedDrives | None = None,
     ) -> None:
         if not np.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be finite and > 0, got {dt}")
+        if drives is not None and dynamics is None:
+            raise ValueError("drives need the dynamics model")
         self.robot = robot
         self.dt = float(dt)
         self.dt_ns = round(self.dt * 1e9)
         if self.dt_ns < 1:
             raise ValueError(f"dt must be at least 1 ns, got {dt}")
         self.enforce_limits = enforce_limits
+        self.dynamics = dynamics
+        self.inverse_kinematics = inverse_kinematics
+        self.drives = drives
         start = robot.initial_positions if initial_positions is None else initial_positions
         self.q = checked_vector(start, robot.nq, "initial_positions").copy()
         if enforce_limits and np.any((self.q < robot.lower) | (self.q > robot.upper)):
@@ -76,9 +138,17 @@ class SimulatedRobot:
                 f"[{robot.lower.tolist()}, {robot.upper.tolist()}]"
             )
         self.velocity = np.zeros(robot.nq)
+        self.effort = np.zeros(robot.nq)
         self.steps = 0
-        self.counters = CommandCounters()
+        self.counters = InterfaceCounters()
+        self.interface = Interface.VELOCITY
+        self.holding = False  # the watchdog's hold: no command stream is active
+        self._velocity_command = np.zeros(robot.nq)
+        self._position_target = self.q.copy()
+        self._effort_command = np.zeros(robot.nq)
+        self._hold_positions = self.q.copy()
 
+    # Time --------------------------------------------------------------------------------
     @property
     def time_ns(self) -> int:
         """Simulated time [ns] = steps dt, exact (what the stamps carry)."""
@@ -89,29 +159,161 @@ class SimulatedRobot:
         """Simulated time [s], converted from `time_ns` as every stamp is."""
         return seconds(self.time_ns)
 
-    def set_velocity_command(self, values: object) -> None:
-        """Hold u = values from now on; a bad command raises `CommandRejected` and changes nothing."""
+    # Commands ----------------------------------------------------------------------------
+    def _take(self, interface: Interface, values: object, what: str) -> np.ndarray:
         try:
-            command = checked_vector(values, self.robot.nq, "velocity command")
+            command = checked_vector(values, self.robot.nq, what)
         except CommandRejected:
-            self.counters.rejected += 1
+            self.counters[interface].rejected += 1
             raise
-        self.counters.accepted += 1
+        return command
+
+    def _select(self, interface: Interface) -> None:
+        """Make `interface` the active one; the state is continuous, so nothing jumps."""
+        self.counters[interface].accepted += 1
+        if interface is not self.interface and self.drives is not None:
+            self.drives.reset(self.q)
+        self.interface = interface
+        self.holding = False
+
+    def set_velocity_command(self, values: object) -> None:
+        """Hold u = values [rad/s or m/s] from now on; a bad command raises `CommandRejected`
+        and changes nothing."""
+        command = self._take(Interface.VELOCITY, values, "velocity command")
         if self.enforce_limits:
             limit = self.robot.velocity_limit
             if np.any(np.abs(command) > limit):
-                self.counters.clamped += 1
+                self.counters[Interface.VELOCITY].clamped += 1
                 command = np.clip(command, -limit, limit)
-        self.velocity = command
+        self._select(Interface.VELOCITY)
+        self._velocity_command = command
+
+    def set_position_command(self, values: object) -> None:
+        """Go to q_d = values [rad or m], clamped into the position limits."""
+        target = self._take(Interface.POSITION, values, "position command")
+        self._set_position_target(target, Interface.POSITION)
+
+    def _set_position_target(self, target: np.ndarray, interface: Interface) -> None:
+        if self.enforce_limits and np.any((target < self.robot.lower) | (target > self.robot.upper)):
+            self.counters[interface].clamped += 1
+            target = np.clip(target, self.robot.lower, self.robot.upper)
+        self._select(interface)
+        self._position_target = target
+
+    def set_effort_command(self, values: object) -> None:
+        """Apply tau = values [N m or N] from now on, clamped to the effort limits."""
+        if self.dynamics is None:
+            self.counters[Interface.EFFORT].rejected += 1
+            raise CommandRejected("this sim has no dynamics model: effort commands need one")
+        command = self._take(Interface.EFFORT, values, "effort command")
+        limit = self.robot.effort_limit
+        if np.any(np.abs(command) > limit):
+            self.counters[Interface.EFFORT].clamped += 1
+            command = np.clip(command, -limit, limit)
+        self._select(Interface.EFFORT)
+        self._effort_command = command
+
+    def set_pose_command(self, target: PoseReference) -> np.ndarray:
+        """Solve IK for the end-effector pose and go there through the position interface.
+
+        Returns the joint target; an unreachable pose raises `CommandRejected` with the
+        solver's reason and the robot keeps doing what it did.
+        """
+        if self.inverse_kinematics is None:
+            self.counters[Interface.POSE].rejected += 1
+            raise CommandRejected("this sim has no inverse kinematics: pose commands need one")
+        result = self.inverse_kinematics.solve(target, self.q)
+        if not result.success:
+            self.counters[Interface.POSE].rejected += 1
+            raise CommandRejected(f"pose refused: {result.reason}")
+        self._set_position_target(result.positions, Interface.POSE)
+        return result.positions
+
+    def expire(self) -> None:
+        """The watchdog: the active stream went stale. Velocity goes to zero, position and
+        pose hold where the robot is, effort holds the pose with gravity compensation."""
+        self.holding = True
+        self._hold_positions = self.q.copy()
+        self._velocity_command = np.zeros(self.robot.nq)
+        self._position_target = self.q.copy()
+        if self.dynamics is not None:
+            inertia = np.diag(self.dynamics.mass_matrix(self.q))
+            self._hold_stiffness, self._hold_damping = 100.0 * inertia, 20.0 * inertia
+        if self.drives is not None:
+            self.drives.reset(self.q)
 
     def stop(self) -> None:
-        """Zero velocity (the watchdog's action on the velocity interface)."""
-        self.velocity = np.zeros(self.robot.nq)
+        """Zero velocity command (kept for the velocity interface's callers)."""
+        self._velocity_command = np.zeros(self.robot.nq)
 
+    # Integration -------------------------------------------------------------------------
     def step(self) -> None:
-        """q <- q + u dt, then t <- t + dt."""
-        q_next = self.q + self.velocity * self.dt
-        if self.enforce_limits:
-            q_next = np.clip(q_next, self.robot.lower, self.robot.upper)
-        self.q = q_next
+        """Advance one dt on the active interface, then t <- t + dt."""
+        q_before = self.q
+        if self.interface is Interface.EFFORT:
+            command = self._effort_command
+            self._integrate_dynamics(self._hold_torque if self.holding else lambda q, qd: command)
+        elif self.drives is not None:
+            self._step_with_drives()
+        elif self.interface is Interface.VELOCITY:
+            self._move(self._velocity_command)
+        else:  # position and pose: q = q_d, at most at the velocity limits
+            step = self._position_target - q_before
+            if self.enforce_limits:
+                reach = self.robot.velocity_limit * self.dt
+                step = np.clip(step, -reach, reach)
+            self._move(step / self.dt, q_before + step)
         self.steps += 1
+
+    def _move(self, velocity: np.ndarray, q_next: np.ndarray | None = None) -> None:
+        """A kinematic step q <- q + qdot dt (qdot is what the ideal interface commands; q_next
+        when given exactly), stopped at the position limits; the effort reported is the
+        inverse dynamics of the motion."""
+        if q_next is None:
+            q_next = self.q + velocity * self.dt
+        if self.enforce_limits:
+            clamped = np.clip(q_next, self.robot.lower, self.robot.upper)
+            if np.any(clamped != q_next):
+                velocity = np.where(clamped != q_next, (clamped - self.q) / self.dt, velocity)
+                q_next = clamped
+        if self.dynamics is not None:
+            self.effort = self.dynamics.inverse_dynamics(q_next, velocity, (velocity - self.velocity) / self.dt)
+        self.q, self.velocity = q_next, velocity
+
+    def _step_with_drives(self) -> None:
+        drives = self.drives
+        if self.interface is Interface.VELOCITY:
+            self._integrate_dynamics(lambda q, qd: drives.velocity_torque(q, qd, self._velocity_command))
+        else:
+            self._integrate_dynamics(lambda q, qd: drives.position_torque(q, qd, self._position_target))
+
+    def _integrate_dynamics(self, torque_of) -> None:
+        """Sub-steps of the rigid-body dynamics with tau = torque_of(q, qd) at each, clamped to
+        the effort limits; positions and velocities kept within their limits."""
+        dynamics = self.dynamics
+        substeps = dynamics.substeps
+        h = self.dt / substeps
+        q, qd = self.q, self.velocity
+        limit = self.robot.effort_limit
+        for _ in range(substeps):
+            tau = np.clip(torque_of(q, qd), -limit, limit)
+            qd = qd + dynamics.acceleration(q, qd, tau) * h  # semi-implicit Euler, as RigidBodyDynamics.step
+            q = q + qd * h
+            if self.enforce_limits:
+                q, qd = self._within_limits(q, qd)
+        self.q, self.velocity, self.effort = q, qd, tau
+
+    def _within_limits(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """At a position limit the joint stops (its velocity into the limit is zeroed)."""
+        lower, upper = self.robot.lower, self.robot.upper
+        at_lower, at_upper = q <= lower, q >= upper
+        if np.any(at_lower | at_upper):
+            q = np.clip(q, lower, upper)
+            qd = np.where((at_lower & (qd < 0)) | (at_upper & (qd > 0)), 0.0, qd)
+        limit = self.robot.velocity_limit
+        return q, np.clip(qd, -limit, limit)
+
+    def _hold_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """tau = G(q) + K (q_hold - q) - B qdot: gravity compensation with a stiff, critically
+        damped spring (10 rad/s natural frequency on the mass matrix's diagonal at q_hold)."""
+        return self.dynamics.gravity(q) + self._hold_stiffness * (self._hold_positions - q) - self._hold_damping * qd

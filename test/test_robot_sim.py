@@ -35,7 +35,8 @@ def test_enforced_limits_clamp_velocity_and_position_and_count_it():
     sim = SimulatedRobot(KR5, 0.1)
     sim.set_velocity_command(KR5.velocity_limit * 10)
     assert sim.counters.clamped == 1
-    np.testing.assert_array_equal(sim.velocity, KR5.velocity_limit)
+    sim.step()
+    np.testing.assert_allclose(sim.velocity, KR5.velocity_limit, rtol=1e-12)
     for _ in range(100):
         sim.step()
     np.testing.assert_array_equal(sim.q, KR5.upper)
@@ -53,8 +54,10 @@ def test_bad_velocity_commands_are_refused_with_a_reason_and_change_nothing(comm
     with pytest.raises(CommandRejected) as refusal:
         sim.set_velocity_command(command)
     assert "\n" not in str(refusal.value) and ("joints" in str(refusal.value))
-    np.testing.assert_array_equal(sim.velocity, [0.1] * 6)
     assert sim.counters.rejected == 1 and sim.counters.accepted == 1
+    start = sim.q.copy()
+    sim.step()
+    np.testing.assert_allclose(sim.q, start + 0.001, rtol=0, atol=1e-15)  # still the good command
 
 
 @settings(max_examples=300, deadline=None)
@@ -64,14 +67,17 @@ def test_any_command_is_either_taken_within_limits_or_refused(values):
     before = sim.q.copy()
     try:
         sim.set_velocity_command(values)
+        refused = False
     except CommandRejected:
-        np.testing.assert_array_equal(sim.velocity, np.zeros(6))
-        return
-    finally:
-        sim.step()
-        assert np.all(np.isfinite(sim.q)) and np.all(sim.q >= KR5.lower) and np.all(sim.q <= KR5.upper)
-    assert np.all(np.abs(sim.velocity) <= KR5.velocity_limit)
-    np.testing.assert_allclose(sim.q, np.clip(before + sim.velocity * 0.01, KR5.lower, KR5.upper))
+        refused = True
+    sim.step()
+    assert np.all(np.isfinite(sim.q)) and np.all(sim.q >= KR5.lower) and np.all(sim.q <= KR5.upper)
+    assert np.all(np.abs(sim.velocity) <= KR5.velocity_limit * (1 + 1e-12))
+    if refused:
+        np.testing.assert_array_equal(sim.q, before)
+    else:
+        expected = np.clip(np.asarray(values, dtype=float), -KR5.velocity_limit, KR5.velocity_limit)
+        np.testing.assert_allclose(sim.q, np.clip(before + expected * 0.01, KR5.lower, KR5.upper), atol=1e-15)
 
 
 def latest(messages):
