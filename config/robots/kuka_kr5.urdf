@@ -9,9 +9,33 @@
      Position limits: UAIBot's, in degrees [-170,170], [-190,45], [-209,75], [-190,190], [-120,120],
      [-358,358], converted with pi/180.
      Velocity limits: the KR 5 sixx R850 data sheet axis speeds 375, 300, 375, 410, 410, 660 deg/s.
-     Effort limits: UAIBot gives none; the values here are estimates of the drives' peak torques
-     [N m], to be replaced by the dynamics model's figures. -->
-<robot name="kuka_kr5">
+
+     Dynamics (UAIBot has none; everything below is an ESTIMATE, not KUKA data):
+     Masses: the data sheet gives only the total, about 29 kg including the fixed base; KUKA
+     publishes no per-link split. The split here is by volume: each body is a simple solid
+     sized like the link (listed at each link), all with one density 1244 kg/m^3 chosen so
+     that the bodies sum to 29 kg: base (fixed, box 0.20 x 0.20 x 0.10 m, 4.97 kg, not modelled
+     since it never moves) + link_1 10.86 + link_2 5.45 + link_3 2.69 + link_4 3.96 + link_5 0.79
+     + link_6 0.28 kg = 29.00 kg (24.03 kg moving). link_i is the body that turns with joint i;
+     its segment runs from joint i's origin to joint i+1's (to tool0 for link_6), and its centre
+     of mass is the middle of that segment (link_5's segment has zero length: the wrist centre).
+     Inertias: of the solid shapes about their centres of mass (cylinder: m r^2 / 2 about its
+     axis, m (3 r^2 + L^2) / 12 across; box: m (b^2 + c^2) / 12), axes along the link frame
+     except link_1, whose cylinder is tilted by atan(0.075 / 0.335) about y to lie along its
+     segment.
+     Joint <dynamics>: viscous damping [N m s / rad] and Coulomb friction [N m] at the joint,
+     small estimated values (larger for the main axes), not identified on a robot.
+     Reflected rotor inertia (armature, added to H's diagonal): J_m N^2 per joint, in Drake's URDF
+     extension (drake:rotor_inertia J_m [kg m^2], drake:gear_ratio N). N = 5000 rpm (an assumed
+     servo top speed) / the data sheet axis speed, rounded: 80, 100, 80, 73, 73, 45; J_m typical
+     of 400 W (A1-A3, 4e-5 kg m^2) and 100-200 W (A4-A6, 1e-5 kg m^2) AC servo motors. It gives
+     0.26, 0.40, 0.26, 0.053, 0.053, 0.020 kg m^2: on the wrist this dominates the links' own
+     inertia (link_6 alone has 1.3e-4 kg m^2 about A6), as on real geared robots.
+     Effort limits: UAIBot gives none; the values are estimates of the drives' peak torques [N m].
+     They stand: the gravity torques of the masses above reach at most 25.4 % of them over the
+     joint ranges (A2: 50.9 of 200 N m; A3: 13.5 %), 46 % with the rated 5 kg payload at tool0
+     (checked over random configurations in test/test_dynamics.py). -->
+<robot name="kuka_kr5" xmlns:drake="http://drake.mit.edu">
   <link name="base_link"/>
   <joint name="joint_a1" type="revolute">
     <parent link="base_link"/>
@@ -19,52 +43,148 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.9670597283903604" upper="2.9670597283903604" velocity="6.544984694978735" effort="200"/>
+    <dynamics damping="1.0" friction="1.5"/>
   </joint>
-  <link name="link_1"/>
+  <link name="link_1">
+    <!-- solid cylinder r 0.09 m, length 0.3433 m along the segment -->
+    <inertial>
+      <origin xyz="0.0375 0 0.1675" rpy="0 0.22024872339068896 0"/>
+      <mass value="10.86"/>
+      <inertia ixx="0.128646" ixy="0" ixz="0" iyy="0.128646" iyz="0" izz="0.043983"/>
+    </inertial>
+  </link>
   <joint name="joint_a2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
     <origin xyz="0.075 0 0.335" rpy="-1.57 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.3161255787892263" upper="0.7853981633974483" velocity="5.235987755982989" effort="200"/>
+    <dynamics damping="1.0" friction="1.5"/>
   </joint>
-  <link name="link_2"/>
+  <link name="link_2">
+    <!-- box 0.365 x 0.10 x 0.12 m (x along the segment, z the A2 axis) -->
+    <inertial>
+      <origin xyz="0.1825 0 0" rpy="0 0 0"/>
+      <mass value="5.45"/>
+      <inertia ixx="0.0110817" ixy="0" ixz="0" iyy="0.0670464" iyz="0" izz="0.065048"/>
+    </inertial>
+  </link>
   <joint name="joint_a3" type="revolute">
     <parent link="link_2"/>
     <child link="link_3"/>
     <origin xyz="0.365 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.6477381366681487" upper="1.3089969389957472" velocity="6.544984694978735" effort="100"/>
+    <dynamics damping="0.5" friction="1.0"/>
   </joint>
-  <link name="link_3"/>
+  <link name="link_3">
+    <!-- box 0.15 x 0.12 x 0.12 m (elbow housing) -->
+    <inertial>
+      <origin xyz="0.045 0 0" rpy="0 0 0"/>
+      <mass value="2.69"/>
+      <inertia ixx="0.006456" ixy="0" ixz="0" iyy="0.00827175" iyz="0" izz="0.00827175"/>
+    </inertial>
+  </link>
   <joint name="joint_a4" type="revolute">
     <parent link="link_3"/>
     <child link="link_4"/>
     <origin xyz="0.09 0 0" rpy="1.57 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.3161255787892263" upper="3.3161255787892263" velocity="7.155849933176751" effort="30"/>
+    <dynamics damping="0.1" friction="0.3"/>
   </joint>
-  <link name="link_4"/>
+  <link name="link_4">
+    <!-- solid cylinder r 0.05 m, length 0.405 m (forearm, along the A4 axis) -->
+    <inertial>
+      <origin xyz="0 0 -0.2025" rpy="0 0 0"/>
+      <mass value="3.96"/>
+      <inertia ixx="0.0566033" ixy="0" ixz="0" iyy="0.0566033" iyz="0" izz="0.00495"/>
+    </inertial>
+  </link>
   <joint name="joint_a5" type="revolute">
     <parent link="link_4"/>
     <child link="link_5"/>
     <origin xyz="0 0 -0.405" rpy="-1.57 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.0943951023931953" upper="2.0943951023931953" velocity="7.155849933176751" effort="30"/>
+    <dynamics damping="0.1" friction="0.3"/>
   </joint>
-  <link name="link_5"/>
+  <link name="link_5">
+    <!-- solid cylinder r 0.045 m, length 0.10 m along the A5 axis (wrist housing) -->
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.79"/>
+      <inertia ixx="0.00105827" ixy="0" ixz="0" iyy="0.00105827" iyz="0" izz="0.000799875"/>
+    </inertial>
+  </link>
   <joint name="joint_a6" type="revolute">
     <parent link="link_5"/>
     <child link="link_6"/>
     <origin xyz="0 0 0" rpy="-1.57 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-6.2482787221397" upper="6.2482787221397" velocity="11.519173063162574" effort="20"/>
+    <dynamics damping="0.05" friction="0.2"/>
   </joint>
-  <link name="link_6"/>
+  <link name="link_6">
+    <!-- solid cylinder r 0.03 m, length 0.08 m along the A6 axis (flange) -->
+    <inertial>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <mass value="0.28"/>
+      <inertia ixx="0.000212333" ixy="0" ixz="0" iyy="0.000212333" iyz="0" izz="0.000126"/>
+    </inertial>
+  </link>
   <joint name="tool0_joint" type="fixed">
     <parent link="link_6"/>
     <child link="tool0"/>
     <origin xyz="0 0 0.08" rpy="0 0 0"/>
   </joint>
   <link name="tool0"/>
+  <transmission name="joint_a1_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a1"/>
+    <actuator name="joint_a1_motor">
+      <drake:rotor_inertia value="4e-05"/>
+      <drake:gear_ratio value="80"/>
+    </actuator>
+  </transmission>
+  <transmission name="joint_a2_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a2"/>
+    <actuator name="joint_a2_motor">
+      <drake:rotor_inertia value="4e-05"/>
+      <drake:gear_ratio value="100"/>
+    </actuator>
+  </transmission>
+  <transmission name="joint_a3_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a3"/>
+    <actuator name="joint_a3_motor">
+      <drake:rotor_inertia value="4e-05"/>
+      <drake:gear_ratio value="80"/>
+    </actuator>
+  </transmission>
+  <transmission name="joint_a4_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a4"/>
+    <actuator name="joint_a4_motor">
+      <drake:rotor_inertia value="1e-05"/>
+      <drake:gear_ratio value="73"/>
+    </actuator>
+  </transmission>
+  <transmission name="joint_a5_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a5"/>
+    <actuator name="joint_a5_motor">
+      <drake:rotor_inertia value="1e-05"/>
+      <drake:gear_ratio value="73"/>
+    </actuator>
+  </transmission>
+  <transmission name="joint_a6_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="joint_a6"/>
+    <actuator name="joint_a6_motor">
+      <drake:rotor_inertia value="1e-05"/>
+      <drake:gear_ratio value="45"/>
+    </actuator>
+  </transmission>
 </robot>
