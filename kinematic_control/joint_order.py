@@ -20,16 +20,22 @@ class JointOrder:
         self._cache: tuple[tuple[str, ...], np.ndarray] | None = None
 
     def positions(self, message: JointState) -> np.ndarray:
+        return self._read(message, message.position, "positions")
+
+    def velocities(self, message: JointState) -> np.ndarray:
+        return self._read(message, message.velocity, "velocities")
+
+    def _read(self, message: JointState, values: object, what: str) -> np.ndarray:
         names = tuple(message.name)
-        if len(message.position) != len(names):
-            raise MessageRejected(f"joint_states has {len(names)} names and {len(message.position)} positions")
+        if len(values) != len(names):
+            raise MessageRejected(f"joint_states has {len(names)} names and {len(values)} {what}")
         if self._cache is None or self._cache[0] != names:
             index = {name: i for i, name in enumerate(names)}
             missing = [name for name in self.joint_names if name not in index]
             if missing:
                 raise MessageRejected(f"joint_states lacks joints {missing}")
             self._cache = (names, np.array([index[name] for name in self.joint_names]))
-        q = np.asarray(message.position, dtype=float)[self._cache[1]]
-        if not np.all(np.isfinite(q)):
-            raise MessageRejected("joint_states has non-finite positions")
-        return q
+        vector = np.asarray(values, dtype=float)[self._cache[1]]
+        if not np.all(np.isfinite(vector)):
+            raise MessageRejected(f"joint_states has non-finite {what}")
+        return vector

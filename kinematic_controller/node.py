@@ -44,7 +44,10 @@ from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModelError
 from kinematic_controller.configuration import CONTROL_FUNCTIONS, TASKS, make_control_function, make_task
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
+from kinematic_controller.joint_control import ComputedTorqueControl
+from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput, limit_velocity
 from kinematic_controller.reference_buffer import ReferenceBuffer
+from robot_sim.dynamics import RigidBodyDynamics
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
@@ -60,7 +63,19 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("saturation", 0.25, "A of the saturated F [unit of r per s].", minimum=1e-9, maximum=1e6),
     ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
     ParameterSpec("damping", DEFAULT_DAMPING, "eps of the damped pseudoinverse.", minimum=1e-12, maximum=1e6),
-    ParameterSpec("output_interface", "velocity", "The robot interface commanded.", choices=("velocity",)),
+    ParameterSpec(
+        "output_interface",
+        "velocity",
+        "The robot interface commanded: velocity (u), position (q_0 + integral of u) or effort "
+        "(computed torque along that reference).",
+        choices=("velocity", "position", "effort"),
+        read_only=True,
+    ),
+    ParameterSpec("command_period", 0.01, "dt [s] of the position and effort outputs (the robot's cycle).",
+                  minimum=1e-6, maximum=1.0, read_only=True),
+    ParameterSpec("limit_velocity", True, "Scale u down, keeping its direction, to the URDF velocity limits."),
+    ParameterSpec("effort_kp", 400.0, "Effort output: Kp [1/s^2] of computed torque.", minimum=1e-9, maximum=1e9),
+    ParameterSpec("effort_kd", 40.0, "Effort output: Kd [1/s] of computed torque.", minimum=0.0, maximum=1e9),
     ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.", minimum=0.0, maximum=1e6),
 )
 
@@ -77,13 +92,16 @@ class KinematicControllerNode(ConfiguredNode):
         self.references = ReferenceBuffer()
         self.constant_target: PoseReference | None = None
         self.source: str | None = None
-        self.pending_state: tuple[int, np.ndarray] | None = None
+        self.pending_state: tuple[int, np.ndarray, np.ndarray | None] | None = None
+        self.velocity_scale = 1.0
         self.last_answered_ns: int | None = None
         self.last_task_value: np.ndarray | None = None
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0}
         self.last_rejection = ""
-        self.command_publisher = self.create_publisher(Float64MultiArray, "velocity_commands", 10)
+        self.command_publisher = self.create_publisher(
+            Float64MultiArray, f"{self.output.interface}_commands", 10
+        )
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
@@ -103,8 +121,24 @@ class KinematicControllerNode(ConfiguredNode):
             values["control_function"], values["gain"], values["saturation"], values["tolerance"]
         )
         self.law = KinematicControlLaw(task, control_function, values["damping"])
+        self.output = self._output(values)
         self.end_effector_frame = frame
         self.base_frame = self.robot.base_frame
+
+    def _output(self, values: dict[str, Any]) -> Output:
+        """The output object; built once (its integral is state), but for live effort gains."""
+        period, interface = values["command_period"], values["output_interface"]
+        current = getattr(self, "output", None)
+        if interface == "velocity":
+            return current or VelocityOutput(period)
+        if interface == "position":
+            return current or PositionOutput(period)
+        dynamics = current.control.dynamics if current else RigidBodyDynamics(self.robot)
+        control = ComputedTorqueControl(dynamics, values["effort_kp"], values["effort_kd"])
+        if current is None:
+            return EffortOutput(period, control)
+        current.control = control
+        return current
 
     # Inputs ------------------------------------------------------------------------------
     def _refuse(self, topic: str, reason: str) -> None:
@@ -115,6 +149,7 @@ class KinematicControllerNode(ConfiguredNode):
     def on_joint_states(self, message: JointState) -> None:
         try:
             q = self.joint_order.positions(message)
+            qd = self.joint_order.velocities(message) if self.output.interface == "effort" else None
         except MessageRejected as error:
             self._refuse("joint_states", str(error))
             return
@@ -125,7 +160,7 @@ class KinematicControllerNode(ConfiguredNode):
             if stamp < self.last_answered_ns:
                 self.get_logger().info("sim time went back: a new run; references cleared")
                 self.references.clear()
-        self.pending_state = (stamp, q)
+        self.pending_state = (stamp, q, qd)
         self.try_compute()
 
     def on_reference(self, message: MultiDOFJointTrajectory) -> None:
@@ -168,16 +203,19 @@ class KinematicControllerNode(ConfiguredNode):
     def try_compute(self) -> None:
         if self.pending_state is None:
             return
-        stamp, q = self.pending_state
+        stamp, q, qd = self.pending_state
         reference = self.reference_for(stamp)
         if reference is None:
             return
         self.kinematics.update(q)
         step = self.law.compute(self.kinematics, reference)
+        u = step.command
+        if self.parameter_values["limit_velocity"]:
+            u, self.velocity_scale = limit_velocity(u, self.robot.velocity_limit)
         self.pending_state = None
         self.last_answered_ns = stamp
         self.references.drop_before(stamp)
-        self.command_publisher.publish(float_array(step.command))
+        self.command_publisher.publish(float_array(self.output.command(u, q, qd)))
         self.error_publisher.publish(float_array(step.task_value, ",".join(self.law.task.component_names)))
         self.last_task_value = step.task_value
         self.cycles += 1
@@ -187,6 +225,8 @@ class KinematicControllerNode(ConfiguredNode):
             "task": repr(self.law.task),
             "control_function": repr(self.law.control_function),
             "damping": self.law.damping,
+            "output_interface": self.output.interface,
+            "velocity_scale": f"{self.velocity_scale:.3g}",
             "target_source": self.source or "none",
             "cycles": self.cycles,
             "rejected_joint_states": self.rejected["joint_states"],

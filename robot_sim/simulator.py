@@ -104,7 +104,8 @@ class SimulatedRobot:
         dynamics: the rigid-body model; needed by the effort interface, the drives and the
             effort watchdog's gravity-compensated hold.
         inverse_kinematics: the solver of the pose interface.
-        drives: per-joint cascaded control for the velocity and position interfaces.
+        drives: per-joint cascaded control for the velocity and position interfaces, sampled
+            at the dynamics' sub-steps (built with dt / substeps).
     """
 
     def __init__(
@@ -187,6 +188,8 @@ class SimulatedRobot:
                 command = np.clip(command, -limit, limit)
         self._select(Interface.VELOCITY)
         self._velocity_command = command
+        if self.drives is not None:
+            self.drives.set_velocity_target(command)
 
     def set_position_command(self, values: object) -> None:
         """Go to q_d = values [rad or m], clamped into the position limits."""
@@ -199,6 +202,8 @@ class SimulatedRobot:
             target = np.clip(target, self.robot.lower, self.robot.upper)
         self._select(interface)
         self._position_target = target
+        if self.drives is not None:
+            self.drives.set_position_target(target)
 
     def set_effort_command(self, values: object) -> None:
         """Apply tau = values [N m or N] from now on, clamped to the effort limits."""
@@ -230,9 +235,11 @@ class SimulatedRobot:
         return result.positions
 
     def expire(self) -> None:
-        """The watchdog: the active stream went stale. Velocity goes to zero, position and
-        pose hold where the robot is, effort holds the pose with gravity compensation."""
+        """The watchdog: the active stream went stale. The robot stops at once (as a drive's
+        brake ramp would, in one step) and holds: velocity goes to zero, position and pose
+        hold where the robot is, effort holds the pose with gravity compensation."""
         self.holding = True
+        self.velocity = np.zeros(self.robot.nq)
         self._hold_positions = self.q.copy()
         self._velocity_command = np.zeros(self.robot.nq)
         self._position_target = self.q.copy()
@@ -254,7 +261,7 @@ class SimulatedRobot:
             command = self._effort_command
             self._integrate_dynamics(self._hold_torque if self.holding else lambda q, qd: command)
         elif self.drives is not None:
-            self._step_with_drives()
+            self._integrate_dynamics(self.drives.torque)  # sampled at every sub-step
         elif self.interface is Interface.VELOCITY:
             self._move(self._velocity_command)
         else:  # position and pose: q = q_d, at most at the velocity limits
@@ -279,13 +286,6 @@ class SimulatedRobot:
         if self.dynamics is not None:
             self.effort = self.dynamics.inverse_dynamics(q_next, velocity, (velocity - self.velocity) / self.dt)
         self.q, self.velocity = q_next, velocity
-
-    def _step_with_drives(self) -> None:
-        drives = self.drives
-        if self.interface is Interface.VELOCITY:
-            self._integrate_dynamics(lambda q, qd: drives.velocity_torque(q, qd, self._velocity_command))
-        else:
-            self._integrate_dynamics(lambda q, qd: drives.position_torque(q, qd, self._position_target))
 
     def _integrate_dynamics(self, torque_of) -> None:
         """Sub-steps of the rigid-body dynamics with tau = torque_of(q, qd) at each, clamped to

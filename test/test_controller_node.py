@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -16,6 +17,7 @@ from kinematic_control.robot_model import Kinematics, RobotModel
 from kinematic_controller.control_functions import LinearControl
 from kinematic_controller.control_law import KinematicControlLaw
 from kinematic_controller.node import KinematicControllerNode
+from kinematic_controller.outputs import limit_velocity
 from kinematic_controller.tasks import PoseTask
 
 KR5 = RobotModel.shipped("kuka_kr5")
@@ -30,7 +32,8 @@ def state(q, names=None, stamp_sec=1):
 def expected_command(q, target):
     kinematics = Kinematics(KR5)
     kinematics.update(np.asarray(q))
-    return KinematicControlLaw(PoseTask(KR5, "tool0"), LinearControl(2.0)).compute(kinematics, target).command
+    u = KinematicControlLaw(PoseTask(KR5, "tool0"), LinearControl(2.0)).compute(kinematics, target).command
+    return limit_velocity(u, KR5.velocity_limit)[0]
 
 
 class Probe:
@@ -117,3 +120,23 @@ def test_reference_stream_uses_the_newest_sample_not_after_the_state(graph):
     probe.states.publish(state(q, stamp_sec=2))
     graph.spin_until(lambda: probe.commands, 5, "a command")
     np.testing.assert_allclose(probe.commands[-1], expected_command(q, early), atol=1e-12)
+
+
+def test_velocity_limit_scales_the_whole_command_and_keeps_its_direction(graph):
+    controller = graph.add(KinematicControllerNode)
+    probe = Probe(graph)
+    probe.wait_matched()
+    q = KR5.initial_positions + 0.1  # close to the wrist singularity: a large u
+    far = PoseReference(np.array([0.3, 0.4, 0.5]), np.eye(3))  # a large rotation away: u beyond the limits
+    probe.targets.publish(pose_stamped(far, 0, "base_link"))
+    graph.spin_until(lambda: controller.source == "target_pose", 5, "the target")
+    probe.states.publish(state(q))
+    graph.spin_until(lambda: probe.commands, 5, "a command")
+    kinematics = Kinematics(KR5)
+    kinematics.update(q)
+    raw = KinematicControlLaw(PoseTask(KR5, "tool0"), LinearControl(2.0)).compute(kinematics, far).command
+    sent = probe.commands[-1]
+    assert np.max(np.abs(raw) / KR5.velocity_limit) > 1.0, "the test needs a command beyond the limits"
+    assert np.max(np.abs(sent) / KR5.velocity_limit) == pytest.approx(1.0)
+    np.testing.assert_allclose(sent / np.linalg.norm(sent), raw / np.linalg.norm(raw), atol=1e-12)
+    assert 0.0 < controller.velocity_scale < 1.0
