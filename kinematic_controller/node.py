@@ -214,7 +214,10 @@ class KinematicControllerNode(ConfiguredNode):
             u, self.velocity_scale = limit_velocity(u, self.robot.velocity_limit)
         self.pending_state = None
         self.last_answered_ns = stamp
-        self.references.drop_before(stamp)
+        if self.exact_sync:
+            self.references.drop_before(stamp)
+        else:  # keep the sample in use: a stalled stream holds its last reference
+            self.references.drop_older_than_latest_at(stamp)
         self.command_publisher.publish(float_array(self.output.command(u, q, qd)))
         self.error_publisher.publish(float_array(step.task_value, ",".join(self.law.task.component_names)))
         self.last_task_value = step.task_value

@@ -36,6 +36,12 @@ class ReferenceBuffer:
         index = bisect.bisect_right(self._times, time_ns) - 1
         return self._samples[self._times[max(index, 0)]]
 
+    def drop_older_than_latest_at(self, time_ns: int) -> None:
+        """Forget the samples older than the one `latest_at(time_ns)` gives (it stays usable)."""
+        index = bisect.bisect_right(self._times, time_ns) - 1
+        if index > 0:
+            self.drop_before(self._times[index])
+
     def drop_before(self, time_ns: int) -> None:
         """Forget the samples older than time_ns."""
         cut = bisect.bisect_left(self._times, time_ns)

@@ -140,3 +140,17 @@ def test_velocity_limit_scales_the_whole_command_and_keeps_its_direction(graph):
     assert np.max(np.abs(sent) / KR5.velocity_limit) == pytest.approx(1.0)
     np.testing.assert_allclose(sent / np.linalg.norm(sent), raw / np.linalg.norm(raw), atol=1e-12)
     assert 0.0 < controller.velocity_scale < 1.0
+
+
+def test_in_wall_time_a_stalled_reference_stream_holds_its_last_sample(graph):
+    controller = graph.add(KinematicControllerNode)
+    probe = Probe(graph)
+    probe.wait_matched()
+    target = PoseReference(np.array([0.3, 0.4, 0.5]))
+    probe.references.publish(reference_message(target, 1_000_000_000, "base_link", "tool0"))
+    graph.spin_until(lambda: len(controller.references) == 1, 5, "one reference sample")
+    q = KR5.initial_positions
+    for second in (2, 3, 4):
+        probe.states.publish(state(q, stamp_sec=second))
+        graph.spin_until(lambda n=second: len(probe.commands) == n - 1, 5, f"a command for the state at {second} s")
+    np.testing.assert_allclose(probe.commands[-1], expected_command(q, target), atol=1e-12)
