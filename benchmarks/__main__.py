@@ -2,9 +2,9 @@
 
     python -m benchmarks [--output results/bench.json] [name ...]
 
-Names: control_cycle, lockstep_graph, realtime_jitter (default: all). The figures are speeds on this
-machine at this moment: the report records the load average, since other processes on
-the machine slow every figure down.
+Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics (default: all).
+The figures are speeds on this machine at this moment: the report records the load
+average, since other processes on the machine slow every figure down.
 """
 
 from __future__ import annotations
@@ -15,10 +15,15 @@ import time
 from pathlib import Path
 
 import benchmarks
-from benchmarks import control_cycle, lockstep_graph, realtime_jitter
+from benchmarks import control_cycle, inverse_kinematics, lockstep_graph, realtime_jitter
 from benchmarks.report import machine, render, write_json
 
-BENCHMARKS = {"control_cycle": control_cycle, "lockstep_graph": lockstep_graph, "realtime_jitter": realtime_jitter}
+BENCHMARKS = {
+    "control_cycle": control_cycle,
+    "lockstep_graph": lockstep_graph,
+    "realtime_jitter": realtime_jitter,
+    "inverse_kinematics": inverse_kinematics,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
