@@ -56,7 +56,7 @@ def rotation_from_quaternion(q: Quaternion) -> np.ndarray:
 
 def _unit_rotation(coefficients: np.ndarray) -> np.ndarray:
     """R from finite quaternion coefficients (x, y, z, w)."""
-    norm = math.sqrt(coefficients @ coefficients)
+    norm = math.hypot(*coefficients.tolist())  # no overflow for huge coefficients
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise MessageRejected(f"the orientation quaternion is not unit (norm {norm:.6g})")
     return pin.Quaternion(coefficients / norm).toRotationMatrix()

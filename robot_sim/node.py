@@ -1,12 +1,17 @@
-"""robot_sim: the simulated robot as a ROS 2 node (velocity interface).
+"""robot_sim: the simulated robot as a ROS 2 node, with a real robot's four command interfaces.
 
-Publishes `joint_states` every step and `robot_description` once (transient local, as
-robot_state_publisher does); takes `velocity_commands` (std_msgs/Float64MultiArray in the
-joint order of `joint_states`, the ros2_control forward_command_controller convention).
+Publishes `joint_states` (name, position, velocity, effort) every step and
+`robot_description` once (transient local, as robot_state_publisher does). Takes, in the
+joint order of `joint_states` (the ros2_control forward_command_controller convention):
+- `velocity_commands`, `position_commands`, `effort_commands` (std_msgs/Float64MultiArray);
+- `pose_command` (geometry_msgs/PoseStamped in the base frame): the sim solves IK itself.
+The last stream received is the active interface. Without a command for `command_timeout`
+seconds (realtime mode) the watchdog stops the robot: velocity goes to zero, position and
+pose hold, effort holds the pose with gravity compensation; the next valid command clears it.
 
 Modes:
 - realtime: a wall-clock timer steps the robot every dt with zero-order hold of the last
-  command; without a command for `command_timeout` seconds the robot stops.
+  command.
 - lockstep: the sim owns time. It publishes `/clock` and the state at t_k, waits for one
   command, then steps to t_{k+1}. Until a command comes it repeats its last state every
   `lockstep_resend_period` seconds of wall time, so late subscribers still get it.
@@ -15,15 +20,17 @@ Modes:
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from geometry_msgs.msg import PoseStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from kinematic_control.messages import time_msg
+from kinematic_control.messages import MessageRejected, pose_reference, time_msg
 from kinematic_control.node_support import (
     OK,
     ROBOT_PARAMETERS,
@@ -34,9 +41,13 @@ from kinematic_control.node_support import (
     load_robot,
     run_node,
 )
-from robot_sim.simulator import CommandRejected, SimulatedRobot
+from robot_sim.drives import CascadedDrives, DriveGains
+from robot_sim.dynamics import RigidBodyDynamics
+from robot_sim.inverse_kinematics import InverseKinematics
+from robot_sim.simulator import CommandRejected, Interface, SimulatedRobot
 
-PARAMETERS = ROBOT_PARAMETERS + (
+PARAMETERS = (
+    *ROBOT_PARAMETERS,
     ParameterSpec("mode", "realtime", "How time advances.", choices=("realtime", "lockstep"), read_only=True),
     ParameterSpec("dt", 0.01, "Integration and publishing step [s].", minimum=1e-6, maximum=1.0, read_only=True),
     ParameterSpec(
@@ -45,16 +56,44 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "command_timeout",
         0.1,
-        "Seconds of wall time without a command before the robot stops (realtime mode).",
+        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
         minimum=1e-3,
         maximum=3600.0,
     ),
     ParameterSpec(
         "enforce_joint_limits",
         True,
-        "Clamp velocities and positions to the URDF limits. False gives the notes' ideal integrator.",
+        "Keep positions, velocities and efforts within the URDF limits. False gives the notes' ideal integrator.",
         read_only=True,
     ),
+    ParameterSpec("substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", read_only=True),
+    ParameterSpec(
+        "lower_level_control",
+        False,
+        "Track velocity and position commands with per-joint cascaded drives on the dynamic model "
+        "(config/drives/<robot>.yaml) instead of ideally.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "end_effector_frame", "", "The frame pose_command moves; empty: the URDF's last frame.", read_only=True
+    ),
+    ParameterSpec(
+        "ik_position_tolerance",
+        1e-4,
+        "Pose interface: IK position tolerance [m].",
+        minimum=1e-9,
+        maximum=1.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "ik_orientation_tolerance",
+        1e-3,
+        "Pose interface: IK orientation tolerance [rad].",
+        minimum=1e-9,
+        maximum=3.2,
+        read_only=True,
+    ),
+    ParameterSpec("ik_position_only", False, "Pose interface: solve the position alone (planar arms).", read_only=True),
     ParameterSpec(
         "lockstep_resend_period",
         0.25,
@@ -76,9 +115,16 @@ class RobotSimNode(ConfiguredNode):
         self.clock_publisher = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
-        self.create_subscription(Float64MultiArray, "velocity_commands", self.on_velocity_command, 10)
+        for topic, interface, setter in (
+            ("velocity_commands", Interface.VELOCITY, self.sim.set_velocity_command),
+            ("position_commands", Interface.POSITION, self.sim.set_position_command),
+            ("effort_commands", Interface.EFFORT, self.sim.set_effort_command),
+        ):
+            self.create_subscription(
+                Float64MultiArray, topic, lambda m, i=interface, s=setter: self.on_command(i, s, m.data), 10
+            )
+        self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
-        self.watchdog_tripped = False
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -91,38 +137,86 @@ class RobotSimNode(ConfiguredNode):
         self.publish_state()
         self.get_logger().info(
             f"{self.robot.name}: {self.robot.nq} joints {self.robot.joint_names}, {values['mode']} mode, "
-            f"dt = {values['dt']} s"
+            f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}"
         )
 
     def configure(self, values: dict[str, Any]) -> None:
-        if not hasattr(self, "robot"):
-            self.robot = load_robot(values)
-            initial = values["initial_positions"] or None
-            self.sim = SimulatedRobot(self.robot, values["dt"], initial, values["enforce_joint_limits"])
+        if hasattr(self, "robot"):
+            return  # the sim's parameters are read-only but for the timeouts, read when used
+        self.robot = load_robot(values)
+        if values["substeps"] < 1:
+            raise ValueError(f"substeps must be >= 1, got {values['substeps']}")
+        dynamics = RigidBodyDynamics(self.robot, values["substeps"])
+        frame = values["end_effector_frame"] or self.robot.default_end_effector
+        try:
+            inverse_kinematics = InverseKinematics(
+                self.robot,
+                frame,
+                values["ik_position_tolerance"],
+                values["ik_orientation_tolerance"],
+                position_only=values["ik_position_only"],
+            )
+        except ValueError as error:
+            raise ValueError(f"end_effector_frame: {error}") from error
+        drives = None
+        if values["lower_level_control"]:
+            drives = CascadedDrives(
+                self.robot, DriveGains.for_robot(self.robot), values["dt"] / values["substeps"], model=dynamics.model
+            )
+        self.base_frame = self.robot.base_frame
+        self.sim = SimulatedRobot(
+            self.robot,
+            values["dt"],
+            values["initial_positions"] or None,
+            values["enforce_joint_limits"],
+            dynamics=dynamics,
+            inverse_kinematics=inverse_kinematics,
+            drives=drives,
+        )
 
     # Commands -------------------------------------------------------------------------
-    def on_velocity_command(self, message: Float64MultiArray) -> None:
+    def _refuse(self, interface: Interface, reason: str) -> None:
+        self.last_rejection = f"{interface.value}: {reason}"
+        self.get_logger().warning(f"{interface.value} command refused: {reason}", throttle_duration_sec=1.0)
+
+    def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         try:
-            self.sim.set_velocity_command(message.data)
+            setter(values)
         except CommandRejected as error:
-            self.last_rejection = str(error)
-            self.get_logger().warning(f"velocity command refused: {error}", throttle_duration_sec=1.0)
+            self._refuse(interface, str(error))
             return
+        self.accepted()
+
+    def on_pose_command(self, message: PoseStamped) -> None:
+        try:
+            if message.header.frame_id not in ("", self.base_frame):
+                raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
+            target = pose_reference(message.pose)
+        except MessageRejected as error:
+            self.sim.counters[Interface.POSE].rejected += 1
+            self._refuse(Interface.POSE, str(error))
+            return
+        try:
+            self.sim.set_pose_command(target)
+        except CommandRejected as error:
+            self._refuse(Interface.POSE, str(error))
+            return
+        self.accepted()
+
+    def accepted(self) -> None:
         self.last_command_wall = time.monotonic()
-        if self.watchdog_tripped:
-            self.watchdog_tripped = False
-            self.get_logger().info("velocity commands are back; watchdog cleared")
         if self.lockstep:
             self.sim.step()
             self.publish_state()
 
     # Time -------------------------------------------------------------------------------
     def realtime_step(self) -> None:
-        if time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]:
-            if not self.watchdog_tripped and self.sim.counters.accepted:
-                self.get_logger().warning("no velocity command within command_timeout: stopping the robot")
-            self.watchdog_tripped = bool(self.sim.counters.accepted)
-            self.sim.stop()
+        stale = time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]
+        if stale and not self.sim.holding and self.sim.counters.accepted:
+            self.get_logger().warning(
+                f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
+            )
+            self.sim.expire()
         self.sim.step()
         self.publish_state()
 
@@ -140,30 +234,39 @@ class RobotSimNode(ConfiguredNode):
             name=self.robot.joint_names,
             position=self.sim.q.tolist(),
             velocity=self.sim.velocity.tolist(),
+            effort=self.sim.effort.tolist(),
         )
         message.header.stamp = stamp
         self.state_publisher.publish(message)
         self.last_publish_wall = time.monotonic()
 
+    @property
+    def watchdog_tripped(self) -> bool:
+        return self.sim.holding
+
     def report(self) -> tuple[int, str, dict[str, Any]]:
         counters = self.sim.counters
-        values = {
+        values: dict[str, Any] = {
             "mode": self.parameter_values["mode"],
-            "active_interface": "velocity",
+            "active_interface": self.sim.interface.value,
             "sim_time": f"{self.sim.time:.6f}",
             "steps": self.sim.steps,
             "accepted_commands": counters.accepted,
             "rejected_commands": counters.rejected,
             "clamped_commands": counters.clamped,
             "last_rejection": self.last_rejection,
-            "watchdog_tripped": self.watchdog_tripped,
+            "watchdog_tripped": self.sim.holding,
             "joint_limits_enforced": self.sim.enforce_limits,
+            "lower_level_control": self.sim.drives is not None,
         }
-        if self.watchdog_tripped:
-            return WARN, "stale input: no velocity command within command_timeout, robot stopped", values
+        for interface in Interface:
+            c = counters[interface]
+            values[f"{interface.value}_commands"] = f"{c.accepted} accepted, {c.rejected} rejected, {c.clamped} clamped"
+        if self.sim.holding:
+            return WARN, f"stale input: no {self.sim.interface.value} command within command_timeout, holding", values
         if counters.rejected:
-            return WARN, f"running; {counters.rejected} commands rejected", values
-        return OK, "running", values
+            return WARN, f"{self.sim.interface.value} interface; {counters.rejected} commands rejected", values
+        return OK, f"{self.sim.interface.value} interface", values
 
 
 def main(args: list[str] | None = None) -> int:

@@ -77,6 +77,10 @@ class InterfaceCounters:
         return sum(c.clamped for c in self.by_interface.values())
 
 
+def _same_pose(a: PoseReference, b: PoseReference) -> bool:
+    return np.array_equal(a.position, b.position) and np.array_equal(a.rotation, b.rotation)
+
+
 def checked_vector(values: object, size: int, what: str) -> np.ndarray:
     """values as a float array of `size` finite numbers, or `CommandRejected` with the reason."""
     try:
@@ -148,6 +152,7 @@ class SimulatedRobot:
         self._position_target = self.q.copy()
         self._effort_command = np.zeros(robot.nq)
         self._hold_positions = self.q.copy()
+        self._pose_solution: tuple[PoseReference, np.ndarray] | None = None
 
     # Time --------------------------------------------------------------------------------
     @property
@@ -227,12 +232,17 @@ class SimulatedRobot:
         if self.inverse_kinematics is None:
             self.counters[Interface.POSE].rejected += 1
             raise CommandRejected("this sim has no inverse kinematics: pose commands need one")
-        result = self.inverse_kinematics.solve(target, self.q)
-        if not result.success:
-            self.counters[Interface.POSE].rejected += 1
-            raise CommandRejected(f"pose refused: {result.reason}")
-        self._set_position_target(result.positions, Interface.POSE)
-        return result.positions
+        if self._pose_solution is not None and _same_pose(self._pose_solution[0], target):
+            positions = self._pose_solution[1]  # a stream repeating its pose: the same joint goal
+        else:
+            result = self.inverse_kinematics.solve(target, self.q)
+            if not result.success:
+                self.counters[Interface.POSE].rejected += 1
+                raise CommandRejected(f"pose refused: {result.reason}")
+            positions = result.positions
+            self._pose_solution = (target, positions)
+        self._set_position_target(positions, Interface.POSE)
+        return positions
 
     def expire(self) -> None:
         """The watchdog: the active stream went stale. The robot stops at once (as a drive's
