@@ -9,6 +9,7 @@ import pytest
 from kinematic_control.robot_model import RobotModel
 from kinematic_controller.joint_control import ComputedTorqueControl, PControl, PDControl
 from robot_sim.dynamics import RigidBodyDynamics, reflected_rotor_inertia
+from robot_sim.simulator import SimulatedRobot
 
 G_ACC = 9.81
 M1 = M2 = 1.0
@@ -52,15 +53,19 @@ def random_states(robot: RobotModel, count: int, seed: int, speed: float = 3.0):
 
 
 def simulate(dynamics: RigidBodyDynamics, torque_of, q0, duration: float, dt: float, qd0=None):
-    """Closed loop: tau = torque_of(q, qd, t) held over each control period dt. Returns t, q(t), qd(t)."""
+    """Closed loop on the sim's effort interface: tau = torque_of(q, qd, t) sent every control
+    period dt and held over it (the sim integrates `dynamics`, clamps tau to the effort limits;
+    its position and velocity limits are off, as in the notes). Returns t, q(t), qd(t)."""
     steps = round(duration / dt)
-    q = np.array(q0, dtype=float)
-    qd = np.zeros_like(q) if qd0 is None else np.array(qd0, dtype=float)
-    qs, qds = np.empty((steps + 1, q.size)), np.empty((steps + 1, q.size))
-    qs[0], qds[0] = q, qd
+    sim = SimulatedRobot(dynamics.robot, dt, initial_positions=q0, enforce_limits=False, dynamics=dynamics)
+    if qd0 is not None:
+        sim.velocity = np.array(qd0, dtype=float)
+    qs, qds = np.empty((steps + 1, sim.q.size)), np.empty((steps + 1, sim.q.size))
+    qs[0], qds[0] = sim.q, sim.velocity
     for k in range(steps):
-        q, qd = dynamics.step(q, qd, torque_of(q, qd, k * dt), dt)
-        qs[k + 1], qds[k + 1] = q, qd
+        sim.set_effort_command(torque_of(sim.q, sim.velocity, k * dt))
+        sim.step()
+        qs[k + 1], qds[k + 1] = sim.q, sim.velocity
     return np.arange(steps + 1) * dt, qs, qds
 
 
@@ -251,7 +256,7 @@ def test_p_control_alone_oscillates_and_never_settles(continuous):
     late = t >= 5.0
     changes = [sign_changes(error[late, i]) for i in range(2)]
     swing = np.ptp(error[t >= 8.0], axis=0)
-    # measured: 5 and 11 sign changes, swings of 3.5 and 2.2 rad, speeds up to 8 and 10 rad/s
+    # measured: 5 and 13 sign changes, swings of 3.5 and 2.3 rad, speeds up to 8 and 11 rad/s
     assert min(changes) >= 3, f"sign changes of theta* - theta in the last 5 s per joint: {changes}"
     assert swing.min() > 0.5, f"the error still swings by {swing} rad in the last 2 s"
     assert np.abs(qd[t >= 9.0]).max(axis=0).min() > 1.0, "a joint is (nearly) at rest in the last second"
@@ -271,7 +276,7 @@ def test_p_control_held_over_10_ms_gains_energy_that_the_1_ms_loop_keeps(arm, co
     for dynamics, dt in ((continuous, CONTROL_DT), (held, 0.01)):
         _, q, qd = simulate(dynamics, control.torque, START, 10.0, dt)
         gained[dt] = energy(dynamics, q[-1], qd[-1]) - energy(dynamics, q[0], qd[0])
-    # measured: +2.7 J at 1 ms, +957 J at 10 ms (start: 87 J)
+    # measured: +2.7 J at 1 ms, +738 J at 10 ms (start: 87 J; tau clamped to the 100 N m limits)
     assert abs(gained[CONTROL_DT]) < 5.0 and gained[0.01] > 100.0, f"energy gained in 10 s by control period: {gained}"
 
 
