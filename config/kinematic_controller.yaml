@@ -10,5 +10,9 @@ kinematic_controller:
     saturation: 0.25
     tolerance: 0.01
     damping: 0.001               # eps of the damped pseudoinverse
-    output_interface: velocity
+    output_interface: velocity   # velocity | position (q_0 + integral of u) | effort (computed torque)
+    command_period: 0.01         # [s] dt of the position and effort outputs: the robot's cycle
+    limit_velocity: true         # scale u down to the URDF velocity limits, keeping its direction
+    effort_kp: 400.0             # [1/s^2] computed torque
+    effort_kd: 40.0              # [1/s]
     convergence_tolerance: 0.001
