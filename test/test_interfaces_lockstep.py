@@ -89,3 +89,17 @@ def test_pose_interface_solves_ik_in_the_sim_and_reaches_the_pose(graph):
     assert error < 1e-3, f"max |r_i| = {error:.3g} on the pose interface"
     assert sim.sim.interface.value == "pose" and sim.sim.counters.rejected == 0
     assert len(states) > 1
+
+
+@pytest.mark.parametrize("output_interface", ["velocity", "position"])
+def test_with_realistic_drives_the_kinematic_controller_still_reaches_the_pose(graph, output_interface):
+    """Cascaded drives on the KR5's dynamics lag and saturate; the task-space loop closes around them."""
+    states = record_states(graph)
+    sim = graph.add(RobotSimNode, mode="lockstep", lower_level_control=True, **EXAMPLE.sim)
+    graph.add(KinematicControllerNode, use_sim_time=True, output_interface=output_interface, **EXAMPLE.controller)
+    graph.add(ConstantPosePublisherNode, use_sim_time=True, **EXAMPLE.publisher_parameters)
+    graph.spin_until(lambda: sim.sim.steps >= 800, 120, "800 lockstep steps")
+    error = np.max(np.abs(task_error(sim.sim.q)))
+    assert error < 1e-3, f"max |r_i| = {error:.3g} after 8 s with drives on the {output_interface} interface"
+    assert sim.sim.drives is not None and np.all(np.abs(sim.sim.effort) <= KR5.effort_limit)
+    assert len(states) >= 800
