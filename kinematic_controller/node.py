@@ -71,8 +71,14 @@ PARAMETERS = ROBOT_PARAMETERS + (
         choices=("velocity", "position", "effort"),
         read_only=True,
     ),
-    ParameterSpec("command_period", 0.01, "dt [s] of the position and effort outputs (the robot's cycle).",
-                  minimum=1e-6, maximum=1.0, read_only=True),
+    ParameterSpec(
+        "command_period",
+        0.01,
+        "dt [s] of the position and effort outputs (the robot's cycle).",
+        minimum=1e-6,
+        maximum=1.0,
+        read_only=True,
+    ),
     ParameterSpec("limit_velocity", True, "Scale u down, keeping its direction, to the URDF velocity limits."),
     ParameterSpec("effort_kp", 400.0, "Effort output: Kp [1/s^2] of computed torque.", minimum=1e-9, maximum=1e9),
     ParameterSpec("effort_kd", 40.0, "Effort output: Kd [1/s] of computed torque.", minimum=0.0, maximum=1e9),
@@ -99,9 +105,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0}
         self.last_rejection = ""
-        self.command_publisher = self.create_publisher(
-            Float64MultiArray, f"{self.output.interface}_commands", 10
-        )
+        self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output.interface}_commands", 10)
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
