@@ -137,9 +137,17 @@ class RigidBodyDynamics:
         qd = np.array(qd, dtype=float)
         tau = np.asarray(tau, dtype=float)
         for _ in range(self.substeps):
-            qd = qd + h * self.acceleration(q, qd, tau)
-            q = q + h * qd
+            q, qd = self.substep(q, qd, tau, h)
         return q, qd
+
+    def substep(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One semi-implicit Euler sub-step of h [s]: qd <- qd + h qdd(q, qd, tau), then q <- q + h qd.
+
+        For callers whose torque changes at every sub-step (a drive sampled at the sub-step
+        rate); `step` holds tau over dt.
+        """
+        qd = qd + h * self.acceleration(q, qd, tau)
+        return q + h * qd, qd
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """H(q) (n, n) [kg m^2], symmetric positive definite, armature included (pinocchio's crba).

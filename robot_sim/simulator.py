@@ -259,10 +259,6 @@ class SimulatedRobot:
         if self.drives is not None:
             self.drives.reset(self.q)
 
-    def stop(self) -> None:
-        """Zero velocity command (kept for the velocity interface's callers)."""
-        self._velocity_command = np.zeros(self.robot.nq)
-
     # Integration -------------------------------------------------------------------------
     def step(self) -> None:
         """Advance one dt on the active interface, then t <- t + dt."""
@@ -307,8 +303,7 @@ class SimulatedRobot:
         limit = self.robot.effort_limit
         for _ in range(substeps):
             tau = np.clip(torque_of(q, qd), -limit, limit)
-            qd = qd + dynamics.acceleration(q, qd, tau) * h  # semi-implicit Euler, as RigidBodyDynamics.step
-            q = q + qd * h
+            q, qd = dynamics.substep(q, qd, tau, h)
             if self.enforce_limits:
                 q, qd = self._within_limits(q, qd)
         self.q, self.velocity, self.effort = q, qd, tau
