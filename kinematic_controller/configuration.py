@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 from kinematic_control.robot_model import RobotModel
-from kinematic_controller.control_functions import ControlFunction, LinearControl, SaturatedLinearControl
+from kinematic_controller.control_functions import (
+    ArctanControl,
+    ControlFunction,
+    LinearControl,
+    PowerControl,
+    SaturatedLinearControl,
+)
 from kinematic_controller.tasks import PoseTask, Task
 
 TASKS = ("pose", "position", "position_and_axis")
-CONTROL_FUNCTIONS = ("linear", "saturated")
+CONTROL_FUNCTIONS = ("linear", "saturated", "arctan", "power")
 
 
 def make_task(robot: RobotModel, task: str, frame: str, aligned_axis: str = "z") -> Task:
@@ -24,10 +30,23 @@ def make_task(robot: RobotModel, task: str, frame: str, aligned_axis: str = "z")
     raise ValueError(f"task must be one of {', '.join(TASKS)}, got '{task}'")
 
 
-def make_control_function(name: str, gain: float, saturation: float, tolerance: float) -> ControlFunction:
-    """linear: F(r) = -gain r; saturated: the notes' saturated-linear F with A = saturation, w_tol = tolerance."""
+def make_control_function(
+    name: str,
+    gain: float,
+    saturation: float,
+    tolerance: float,
+    sharpness: float = 1.0,
+    exponent: float = 0.5,
+) -> ControlFunction:
+    """linear: F(r) = -gain r; saturated: the notes' saturated-linear F with A = saturation, w_tol = tolerance;
+    arctan: F(r) = -gain arctan(sharpness r); power: F(r) = -gain |r|^(exponent - 1) r (finite time for exponent < 1).
+    """
     if name == "linear":
         return LinearControl(gain)
     if name == "saturated":
         return SaturatedLinearControl(saturation, tolerance)
+    if name == "arctan":
+        return ArctanControl(gain, sharpness)
+    if name == "power":
+        return PowerControl(gain, exponent)
     raise ValueError(f"control_function must be one of {', '.join(CONTROL_FUNCTIONS)}, got '{name}'")
