@@ -1,8 +1,9 @@
-"""UAIBot's own runs of the notes' Examples 1 and 2 (000), as the notes write them.
+"""UAIBot's own runs of the notes' Examples 1, 2 and 3 (000), as the notes write them.
 
 The loops are the notes' code with two changes only: kinematics in UAIBot's float64
 Python mode (`mode='python'`; its default C++ mode is float32), and no Simulation object
-(nothing is drawn). The joint positions of every cycle are returned.
+(nothing is drawn; Example 3's ball, drawn only, is left out). The joint positions of
+every cycle are returned.
 """
 
 from __future__ import annotations
@@ -89,4 +90,60 @@ def example_2(fun_F, tmax: float = 12.0) -> np.ndarray:
         robot.add_ani_frame(time=t + DT, q=robot.q + u * DT)
         t += DT
         history.append(np.array(robot.q).ravel())
+    return np.array(history)
+
+
+def example_3(fun_F, tmax: float = 12.0) -> np.ndarray:
+    """Darwin Mini's two arms carrying the ball round a circle; returns q_k = [q_E; q_D], shape (K + 1, 6).
+
+    The notes' loop: the course's right_arm (D) is uaibot's list_of_objects[0], its left_arm (E)
+    list_of_objects[1]; each arm is stepped with its own add_ani_frame. The ball, drawn only,
+    is left out.
+    """
+    robot = ub.Robot.create_darwin_mini()
+    right_arm = robot.list_of_objects[0]
+    left_arm = robot.list_of_objects[1]
+    t = 0.0
+
+    def set_configuration_speed(arm, qdot_des):
+        arm.add_ani_frame(time=t + DT, q=arm.q + qdot_des * DT)
+
+    right_arm.add_ani_frame(0, q=[0.50289982, -0.12686379, -0.0784082])
+    left_arm.add_ani_frame(0, q=[2.63894549, -0.12686379, -0.0784082])
+    radius_mov, omega_mov = 0.05, 2 * np.pi / 3
+
+    def s_bd(tt):
+        return np.matrix(
+            [0.35, radius_mov * np.cos(omega_mov * tt), 0.6 + radius_mov * np.sin(omega_mov * tt)]
+        ).reshape((3, 1))
+
+    def dot_s_bd(tt):
+        return np.matrix(
+            [0, -omega_mov * radius_mov * np.sin(omega_mov * tt), omega_mov * radius_mov * np.cos(omega_mov * tt)]
+        ).reshape((3, 1))
+
+    s_ED0 = left_arm.fkm(mode="python")[0:3, 3] - right_arm.fkm(mode="python")[0:3, 3]
+    history = [np.concatenate([np.array(left_arm.q).ravel(), np.array(right_arm.q).ravel()])]
+    for _ in range(round(tmax / DT)):
+        q_E = left_arm.q
+        q_D = right_arm.q
+        Jg_E, fk_E = left_arm.jac_geo(q_E, mode="python")
+        Jg_D, fk_D = right_arm.jac_geo(q_D, mode="python")
+        s_E = fk_E[0:3, 3]
+        s_D = fk_D[0:3, 3]
+        r = np.matrix(np.zeros((6, 1)))
+        r[0:3, 0] = s_E - s_D - s_ED0
+        r[3:6, 0] = (s_E + s_D) / 2 - s_bd(t)
+        Jr = np.matrix(np.zeros((6, 6)))
+        Jr[0:3, 0:3] = Jg_E[0:3, :]
+        Jr[0:3, 3:6] = -Jg_D[0:3, :]
+        Jr[3:6, 0:3] = Jg_E[0:3, :] / 2
+        Jr[3:6, 3:6] = Jg_D[0:3, :] / 2
+        ff = np.matrix(np.zeros((6, 1)))
+        ff[3:6, 0] = -dot_s_bd(t)
+        u = ub.Utils.dp_inv(Jr, 0.001) * (fun_F(r) - ff)
+        set_configuration_speed(left_arm, u[0:3, 0])
+        set_configuration_speed(right_arm, u[3:6, 0])
+        t += DT
+        history.append(np.concatenate([np.array(left_arm.q).ravel(), np.array(right_arm.q).ravel()]))
     return np.array(history)
