@@ -59,9 +59,11 @@ PARAMETERS = ROBOT_PARAMETERS + (
         choices=("x", "y", "z"),
     ),
     ParameterSpec("control_function", "linear", "F(r), per component.", choices=CONTROL_FUNCTIONS),
-    ParameterSpec("gain", 2.0, "K of F(r) = -K r [1/s].", minimum=1e-9, maximum=1e6),
+    ParameterSpec("gain", 2.0, "K of the linear and arctan F, A of the power F [1/s].", minimum=1e-9, maximum=1e6),
     ParameterSpec("saturation", 0.25, "A of the saturated F [unit of r per s].", minimum=1e-9, maximum=1e6),
     ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
+    ParameterSpec("sharpness", 1.0, "A of the arctan F = -gain arctan(A r).", minimum=1e-12, maximum=1e6),
+    ParameterSpec("exponent", 0.5, "n of the power F = -gain |r|^(n-1) r.", minimum=1e-3, maximum=10.0),
     ParameterSpec("damping", DEFAULT_DAMPING, "eps of the damped pseudoinverse.", minimum=1e-12, maximum=1e6),
     ParameterSpec(
         "output_interface",
@@ -122,7 +124,12 @@ class KinematicControllerNode(ConfiguredNode):
         except RobotModelError as error:
             raise ValueError(str(error)) from error
         control_function = make_control_function(
-            values["control_function"], values["gain"], values["saturation"], values["tolerance"]
+            values["control_function"],
+            values["gain"],
+            values["saturation"],
+            values["tolerance"],
+            values["sharpness"],
+            values["exponent"],
         )
         self.law = KinematicControlLaw(task, control_function, values["damping"])
         self.output = self._output(values)

@@ -47,7 +47,9 @@ def test_live_changes_are_checked_and_applied_whole(graph):
     assert not controller.set_parameters([Parameter("task", value="orientation")])[0].successful
     assert not controller.set_parameters([Parameter("robot", value="two_link_planar")])[0].successful
     assert controller.law is law
-    assert controller.set_parameters([Parameter("task", value="position"), Parameter("gain", value=5.0)])
+    assert controller.set_parameters_atomically(
+        [Parameter("task", value="position"), Parameter("gain", value=5.0)]
+    ).successful
     assert controller.law.task.dimension == 3 and controller.law.control_function.gain == 5.0
 
 
@@ -70,3 +72,15 @@ def test_an_executable_with_a_bad_parameter_exits_with_one_line_reason(executabl
     assert result.returncode != 0
     assert reason in result.stderr, result.stderr
     assert "Traceback" not in result.stderr, result.stderr
+
+
+def test_every_control_function_is_chosen_and_shaped_from_parameters(graph):
+    from kinematic_controller.control_functions import ArctanControl, PowerControl
+
+    controller = graph.add(KinematicControllerNode, control_function="arctan", gain=0.5, sharpness=20.0)
+    assert isinstance(controller.law.control_function, ArctanControl)
+    changed = controller.set_parameters_atomically(
+        [Parameter("control_function", value="power"), Parameter("exponent", value=0.7)]
+    )
+    assert changed.successful, changed.reason
+    assert isinstance(controller.law.control_function, PowerControl)
