@@ -46,6 +46,8 @@ class ParameterSpec:
     minimum: float | None = None
     maximum: float | None = None
     read_only: bool = False
+    #: The element type of an array parameter whose default is empty.
+    empty_type: Parameter.Type = Parameter.Type.DOUBLE_ARRAY
 
     def descriptor(self) -> ParameterDescriptor:
         description = self.description
@@ -89,19 +91,27 @@ class ConfiguredNode(Node):
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self._specs = {spec.name: spec for spec in specs}
-        for spec in specs:
-            # An empty list says nothing of its element type: declare those as float arrays.
-            default = Parameter.Type.DOUBLE_ARRAY if spec.default == [] else spec.default
-            self.declare_parameter(spec.name, default, spec.descriptor())
-        self.parameter_values: dict[str, Any] = {
-            name: _value_or_default(self.get_parameter_or(name).value, spec.default)
-            for name, spec in self._specs.items()
-        }
+        self.parameter_values: dict[str, Any] = {}
+        self._declare(specs)
+        # Parameters whose names depend on others' values (a task list's per-task settings).
+        self._declare(self.more_parameters(dict(self.parameter_values)))
         reasons = [r for name, v in self.parameter_values.items() if (r := self._specs[name].check(v))]
         if reasons:
             raise ValueError("; ".join(reasons))
         self.configure(dict(self.parameter_values))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _declare(self, specs: Sequence[ParameterSpec]) -> None:
+        for spec in specs:
+            self._specs[spec.name] = spec
+            # An empty list says nothing of its element type: float arrays unless said otherwise.
+            default = spec.empty_type if spec.default == [] else spec.default
+            self.declare_parameter(spec.name, default, spec.descriptor())
+            self.parameter_values[spec.name] = _value_or_default(self.get_parameter_or(spec.name).value, spec.default)
+
+    def more_parameters(self, values: dict[str, Any]) -> Sequence[ParameterSpec]:
+        """Parameters to declare after the fixed ones, from their values (none by default)."""
+        return ()
 
     def configure(self, values: dict[str, Any]) -> None:
         """Build the node's objects from `values`; raise ValueError to refuse them."""

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-from kinematic_control.robot_model import RobotModel
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinematic_control.robot_model import RobotModel, RobotModelError
 from kinematic_controller.control_functions import (
     ArctanControl,
     ControlFunction,
@@ -10,7 +15,7 @@ from kinematic_controller.control_functions import (
     PowerControl,
     SaturatedLinearControl,
 )
-from kinematic_controller.tasks import PoseTask, Task
+from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
 
 TASKS = ("pose", "position", "position_and_axis")
 CONTROL_FUNCTIONS = ("linear", "saturated", "arctan", "power")
@@ -50,3 +55,79 @@ def make_control_function(
     if name == "power":
         return PowerControl(gain, exponent)
     raise ValueError(f"control_function must be one of {', '.join(CONTROL_FUNCTIONS)}, got '{name}'")
+
+
+#: The kinds of task a stack entry can be (`<name>.type`).
+TASK_TYPES = (*TASKS, "relative_position", "midpoint")
+TWO_FRAME_TYPES = ("relative_position", "midpoint")
+
+
+@dataclass(frozen=True)
+class TaskSettings:
+    """One entry of a task stack, as the parameters `<name>.*` give it.
+
+    Attributes:
+        frames: one frame for the pose types (empty: the URDF's last frame), two for the
+            two-frame types (frame a, frame b).
+        offset: relative_position's s_ab0 [m]; empty: s_a - s_b at the first measured state.
+        gain, saturation, tolerance: this task's F parameters, applied to its rows.
+    """
+
+    name: str
+    type: str
+    frames: tuple[str, ...] = ()
+    aligned_axis: str = "z"
+    offset: tuple[float, ...] = ()
+    gain: float = 2.0
+    saturation: float = 0.25
+    tolerance: float = 0.01
+
+    @property
+    def needs_start(self) -> bool:
+        """True when the task takes its offset from the first measured state."""
+        return self.type == "relative_position" and not self.offset
+
+
+def make_stacked_task(robot: RobotModel, settings: Sequence[TaskSettings], start: np.ndarray | None) -> StackedTask:
+    """The stack r = [r_1; r_2; ...] of the entries, in order (`start`: the first measured q)."""
+    tasks = {}
+    for entry in settings:
+        if entry.type not in TASK_TYPES:
+            raise ValueError(f"{entry.name}.type must be one of {', '.join(TASK_TYPES)}, got '{entry.type}'")
+        try:
+            tasks[entry.name] = _make_entry(robot, entry, start)
+        except RobotModelError as error:
+            raise ValueError(f"{entry.name}.frames: {error}") from error
+    return StackedTask(tasks)
+
+
+def _make_entry(robot: RobotModel, entry: TaskSettings, start: np.ndarray | None) -> Task:
+    if entry.type not in TWO_FRAME_TYPES:
+        if len(entry.frames) > 1:
+            raise ValueError(f"{entry.name}.frames: a {entry.type} task acts on one frame, got {list(entry.frames)}")
+        frame = entry.frames[0] if entry.frames else robot.default_end_effector
+        return make_task(robot, entry.type, frame, entry.aligned_axis)
+    if len(entry.frames) != 2:
+        raise ValueError(f"{entry.name}.frames: a {entry.type} task needs two frames, got {list(entry.frames)}")
+    frame_a, frame_b = entry.frames
+    if entry.type == "midpoint":
+        return MidpointTask(robot, frame_a, frame_b)
+    if entry.offset:
+        return RelativePositionTask(robot, frame_a, frame_b, np.array(entry.offset))
+    if start is None:
+        raise ValueError(f"{entry.name} takes its offset from the first measured state, which has not come yet")
+    return RelativePositionTask.from_configuration(robot, frame_a, frame_b, start)
+
+
+def stack_control_function(
+    name: str, stack: StackedTask, settings: Sequence[TaskSettings], sharpness: float, exponent: float
+) -> ControlFunction:
+    """F with each entry's gain, saturation and tolerance on that entry's rows."""
+    rows = [task.dimension for task in stack.tasks]  # in the order of `settings`
+
+    def per_row(field: str) -> np.ndarray:
+        return np.repeat([getattr(entry, field) for entry in settings], rows)
+
+    return make_control_function(
+        name, per_row("gain"), per_row("saturation"), per_row("tolerance"), sharpness, exponent
+    )

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -42,7 +43,16 @@ from kinematic_control.node_support import (
 )
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModelError
-from kinematic_controller.configuration import CONTROL_FUNCTIONS, TASKS, make_control_function, make_task
+from kinematic_controller.configuration import (
+    CONTROL_FUNCTIONS,
+    TASK_TYPES,
+    TASKS,
+    TaskSettings,
+    make_control_function,
+    make_stacked_task,
+    make_task,
+    stack_control_function,
+)
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
 from kinematic_controller.joint_control import ComputedTorqueControl
 from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput, limit_velocity
@@ -51,7 +61,16 @@ from robot_sim.dynamics import RigidBodyDynamics
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
-    ParameterSpec("task", "pose", "The task function r(q, t).", choices=TASKS),
+    ParameterSpec("task", "pose", "The task function r(q, t), when `tasks` is empty.", choices=TASKS),
+    ParameterSpec(
+        "tasks",
+        [],
+        "Names of a stack of tasks r = [r_1; r_2; ...], each set by <name>.type, <name>.frames, "
+        "<name>.aligned_axis, <name>.offset, <name>.gain, <name>.saturation, <name>.tolerance; "
+        "empty: the single `task`.",
+        read_only=True,
+        empty_type=Parameter.Type.STRING_ARRAY,
+    ),
     ParameterSpec(
         "aligned_axis",
         "z",
@@ -93,6 +112,7 @@ TARGET_POSE, REFERENCE = "target_pose", "reference"
 class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.law: KinematicControlLaw | None = None
+        self.start_positions: np.ndarray | None = None
         super().__init__("kinematic_controller", PARAMETERS, **kwargs)
         self.exact_sync = bool(self.get_parameter("use_sim_time").value)
         self.joint_order = JointOrder(self.robot.joint_names)
@@ -115,26 +135,69 @@ class KinematicControllerNode(ConfiguredNode):
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"{self.law!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
 
+    def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
+        """<name>.* for each task of the stack; F's parameters default to the global ones."""
+        specs = []
+        for name in values["tasks"]:
+            specs += [
+                ParameterSpec(f"{name}.type", "pose", "The kind of this task.", choices=TASK_TYPES),
+                ParameterSpec(
+                    f"{name}.frames",
+                    [],
+                    "One frame (pose types; empty: the URDF's last) or two (relative_position, midpoint).",
+                    empty_type=Parameter.Type.STRING_ARRAY,
+                ),
+                ParameterSpec(f"{name}.aligned_axis", "z", "For position_and_axis.", choices=("x", "y", "z")),
+                ParameterSpec(f"{name}.offset", [], "relative_position's s_ab0 [m]; empty: from the first state."),
+                ParameterSpec(f"{name}.gain", values["gain"], "This task's gain.", minimum=1e-9, maximum=1e6),
+                ParameterSpec(f"{name}.saturation", values["saturation"], "This task's A.", minimum=1e-9, maximum=1e6),
+                ParameterSpec(
+                    f"{name}.tolerance", values["tolerance"], "This task's w_tol.", minimum=1e-12, maximum=1e6
+                ),
+            ]
+        return specs
+
     def configure(self, values: dict[str, Any]) -> None:
         if not hasattr(self, "robot"):
             self.robot = load_robot(values)
-        frame = values["end_effector_frame"] or self.robot.default_end_effector
-        try:
-            task = make_task(self.robot, values["task"], frame, values["aligned_axis"])
-        except RobotModelError as error:
-            raise ValueError(str(error)) from error
-        control_function = make_control_function(
-            values["control_function"],
-            values["gain"],
-            values["saturation"],
-            values["tolerance"],
-            values["sharpness"],
-            values["exponent"],
-        )
-        self.law = KinematicControlLaw(task, control_function, values["damping"])
-        self.output = self._output(values)
-        self.end_effector_frame = frame
         self.base_frame = self.robot.base_frame
+        self.stack_settings = [
+            TaskSettings(
+                name,
+                values[f"{name}.type"],
+                tuple(values[f"{name}.frames"]),
+                values[f"{name}.aligned_axis"],
+                tuple(values[f"{name}.offset"]),
+                values[f"{name}.gain"],
+                values[f"{name}.saturation"],
+                values[f"{name}.tolerance"],
+            )
+            for name in values["tasks"]
+        ]
+        self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
+        self.law = self._law(values, self.start_positions)
+        self.output = self._output(values)
+
+    def _law(self, values: dict[str, Any], start: np.ndarray | None) -> KinematicControlLaw | None:
+        """The law the parameters describe; None while a task waits for the first state."""
+        shape = (values["sharpness"], values["exponent"])
+        if self.stack_settings:
+            if start is None and any(entry.needs_start for entry in self.stack_settings):
+                ready = [entry for entry in self.stack_settings if not entry.needs_start]
+                if ready:
+                    make_stacked_task(self.robot, ready, None)  # refuse bad settings now, not at the first state
+                return None
+            task = make_stacked_task(self.robot, self.stack_settings, start)
+            control_function = stack_control_function(values["control_function"], task, self.stack_settings, *shape)
+        else:
+            try:
+                task = make_task(self.robot, values["task"], self.end_effector_frame, values["aligned_axis"])
+            except RobotModelError as error:
+                raise ValueError(str(error)) from error
+            control_function = make_control_function(
+                values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
+            )
+        return KinematicControlLaw(task, control_function, values["damping"])
 
     def _output(self, values: dict[str, Any]) -> Output:
         """The output object; built once (its integral is state), but for live effort gains."""
@@ -218,6 +281,11 @@ class KinematicControllerNode(ConfiguredNode):
         reference = self.reference_for(stamp)
         if reference is None:
             return
+        if self.start_positions is None:
+            self.start_positions = q
+        if self.law is None:  # a task takes its offset from this first state
+            self.law = self._law(self.parameter_values, q)
+            self.get_logger().info(f"{self.law!r}")
         self.kinematics.update(q)
         step = self.law.compute(self.kinematics, reference)
         u = step.command
@@ -236,9 +304,7 @@ class KinematicControllerNode(ConfiguredNode):
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {
-            "task": repr(self.law.task),
-            "control_function": repr(self.law.control_function),
-            "damping": self.law.damping,
+            "law": repr(self.law) if self.law else "waiting for the first state (a task's offset)",
             "output_interface": self.output.interface,
             "velocity_scale": f"{self.velocity_scale:.3g}",
             "target_source": self.source or "none",

@@ -5,8 +5,10 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from graph import parameters
 from processes import executable, ros_args
 from rclpy.parameter import Parameter
 
@@ -84,3 +86,25 @@ def test_every_control_function_is_chosen_and_shaped_from_parameters(graph):
     )
     assert changed.successful, changed.reason
     assert isinstance(controller.law.control_function, PowerControl)
+
+
+def test_a_task_stack_is_configured_per_task_and_bad_entries_are_refused_by_name(graph):
+    stack = {
+        "tasks": ["reach", "keep_z"],
+        "reach.type": "position",
+        "keep_z.type": "position_and_axis",
+        "keep_z.gain": 7.0,
+    }
+    controller = graph.add(KinematicControllerNode, **stack)
+    assert controller.law.task.dimension == 3 + 4
+    np.testing.assert_array_equal(controller.law.control_function.gain, [2.0] * 3 + [7.0] * 4)
+    changed = controller.set_parameters_atomically([Parameter("reach.gain", value=3.0)])
+    assert changed.successful, changed.reason
+    np.testing.assert_array_equal(controller.law.control_function.gain, [3.0] * 3 + [7.0] * 4)
+    refused = controller.set_parameters_atomically([Parameter("keep_z.frames", value=["tool0", "link_3"])])
+    assert not refused.successful and "keep_z.frames" in refused.reason
+    with pytest.raises(ValueError, match=r"ball\.frames: a midpoint task needs two frames"):
+        KinematicControllerNode(
+            context=graph.context,
+            parameter_overrides=parameters(tasks=["ball"], **{"ball.type": "midpoint", "ball.frames": ["tool0"]}),
+        )
