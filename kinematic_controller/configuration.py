@@ -17,13 +17,21 @@ from kinematic_controller.control_functions import (
 )
 from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
 
-TASKS = ("pose", "position", "position_and_axis")
+TASKS = ("pose", "position", "position_and_axis", "partial_pose")
 CONTROL_FUNCTIONS = ("linear", "saturated", "arctan", "power")
 
 
-def make_task(robot: RobotModel, task: str, frame: str, aligned_axis: str = "z") -> Task:
+def make_task(
+    robot: RobotModel,
+    task: str,
+    frame: str,
+    aligned_axis: str = "z",
+    position_components: str = "xyz",
+    aligned_axes: str = "xyz",
+) -> Task:
     """pose: the full pose (g = 6); position: s_e - s_d (g = 3); position_and_axis: the
-    position and 1 - a_d^T a_e for the axis `aligned_axis` of the frame (g = 4, Example 2)."""
+    position and 1 - a_d^T a_e for the axis `aligned_axis` of the frame (g = 4, Example 2);
+    partial_pose: the `position_components` of s_e - s_d and the axis terms of `aligned_axes`."""
     if task == "pose":
         return PoseTask(robot, frame)
     if task == "position":
@@ -32,6 +40,8 @@ def make_task(robot: RobotModel, task: str, frame: str, aligned_axis: str = "z")
         if aligned_axis not in ("x", "y", "z"):
             raise ValueError(f"aligned_axis must be x, y or z, got '{aligned_axis}'")
         return PoseTask(robot, frame, aligned_axes=aligned_axis)
+    if task == "partial_pose":
+        return PoseTask(robot, frame, position_components, aligned_axes)
     raise ValueError(f"task must be one of {', '.join(TASKS)}, got '{task}'")
 
 
@@ -77,6 +87,8 @@ class TaskSettings:
     type: str
     frames: tuple[str, ...] = ()
     aligned_axis: str = "z"
+    position_components: str = "xyz"
+    aligned_axes: str = "xyz"
     offset: tuple[float, ...] = ()
     gain: float = 2.0
     saturation: float = 0.25
@@ -106,7 +118,7 @@ def _make_entry(robot: RobotModel, entry: TaskSettings, start: np.ndarray | None
         if len(entry.frames) > 1:
             raise ValueError(f"{entry.name}.frames: a {entry.type} task acts on one frame, got {list(entry.frames)}")
         frame = entry.frames[0] if entry.frames else robot.default_end_effector
-        return make_task(robot, entry.type, frame, entry.aligned_axis)
+        return make_task(robot, entry.type, frame, entry.aligned_axis, entry.position_components, entry.aligned_axes)
     if len(entry.frames) != 2:
         raise ValueError(f"{entry.name}.frames: a {entry.type} task needs two frames, got {list(entry.frames)}")
     frame_a, frame_b = entry.frames

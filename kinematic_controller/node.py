@@ -71,6 +71,8 @@ PARAMETERS = ROBOT_PARAMETERS + (
         read_only=True,
         empty_type=Parameter.Type.STRING_ARRAY,
     ),
+    ParameterSpec("position_components", "xyz", "For task partial_pose: the rows of s_e - s_d kept."),
+    ParameterSpec("aligned_axes", "xyz", "For task partial_pose: the axes whose 1 - a_d^T a_e rows are kept."),
     ParameterSpec(
         "aligned_axis",
         "z",
@@ -148,6 +150,8 @@ class KinematicControllerNode(ConfiguredNode):
                     empty_type=Parameter.Type.STRING_ARRAY,
                 ),
                 ParameterSpec(f"{name}.aligned_axis", "z", "For position_and_axis.", choices=("x", "y", "z")),
+                ParameterSpec(f"{name}.position_components", "xyz", "For partial_pose: rows of s_e - s_d."),
+                ParameterSpec(f"{name}.aligned_axes", "xyz", "For partial_pose: the axis rows."),
                 ParameterSpec(f"{name}.offset", [], "relative_position's s_ab0 [m]; empty: from the first state."),
                 ParameterSpec(f"{name}.gain", values["gain"], "This task's gain.", minimum=1e-9, maximum=1e6),
                 ParameterSpec(f"{name}.saturation", values["saturation"], "This task's A.", minimum=1e-9, maximum=1e6),
@@ -167,6 +171,8 @@ class KinematicControllerNode(ConfiguredNode):
                 values[f"{name}.type"],
                 tuple(values[f"{name}.frames"]),
                 values[f"{name}.aligned_axis"],
+                values[f"{name}.position_components"],
+                values[f"{name}.aligned_axes"],
                 tuple(values[f"{name}.offset"]),
                 values[f"{name}.gain"],
                 values[f"{name}.saturation"],
@@ -191,7 +197,14 @@ class KinematicControllerNode(ConfiguredNode):
             control_function = stack_control_function(values["control_function"], task, self.stack_settings, *shape)
         else:
             try:
-                task = make_task(self.robot, values["task"], self.end_effector_frame, values["aligned_axis"])
+                task = make_task(
+                    self.robot,
+                    values["task"],
+                    self.end_effector_frame,
+                    values["aligned_axis"],
+                    values["position_components"],
+                    values["aligned_axes"],
+                )
             except RobotModelError as error:
                 raise ValueError(str(error)) from error
             control_function = make_control_function(

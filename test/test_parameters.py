@@ -108,3 +108,10 @@ def test_a_task_stack_is_configured_per_task_and_bad_entries_are_refused_by_name
             context=graph.context,
             parameter_overrides=parameters(tasks=["ball"], **{"ball.type": "midpoint", "ball.frames": ["tool0"]}),
         )
+
+
+def test_partial_pose_keeps_the_chosen_rows(graph):
+    controller = graph.add(KinematicControllerNode, task="partial_pose", position_components="xz", aligned_axes="y")
+    assert controller.law.task.component_names == ("position_x", "position_z", "axis_y")
+    refused = controller.set_parameters_atomically([Parameter("aligned_axes", value="w")])
+    assert not refused.successful and "aligned_axes" in refused.reason
