@@ -28,6 +28,8 @@ setup(
             "kinematic_controller = kinematic_controller.node:main",
             "constant_pose_publisher = task_publishers.constant_pose:main",
             "circle_publisher = task_publishers.circle:main",
+            "lemniscate_publisher = task_publishers.lemniscate:main",
+            "waypoints_publisher = task_publishers.waypoints:main",
             "bag_record = kinematic_control.bag_record:main",
             "plot_run = kinematic_control.plot_run:main",
         ],

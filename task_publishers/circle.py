@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from kinematic_control.node_support import ParameterSpec, run_node
-from task_publishers.reference_publisher import ReferencePublisherNode
+from task_publishers.reference_publisher import ReferencePublisherNode, vector
 from task_publishers.trajectories import PLANES, Circle, rotation_with_z_along
 
 PARAMETERS = (
@@ -25,18 +25,12 @@ class CirclePublisherNode(ReferencePublisherNode):
         super().__init__("circle_publisher", PARAMETERS, **kwargs)
 
     def configure(self, values: dict[str, Any]) -> None:
-        center = np.asarray(values["center"], dtype=float)
-        if center.shape != (3,) or not np.all(np.isfinite(center)):
-            raise ValueError(f"center must be 3 finite numbers, got {values['center']}")
-        axis = np.asarray(values["fixed_axis"], dtype=float)
-        if axis.shape != (3,):
-            raise ValueError(f"fixed_axis must be 3 numbers, got {values['fixed_axis']}")
         self.trajectory = Circle(
             values["radius"],
-            center,
+            vector(values["center"], "center"),
             values["angular_speed"],
             values["plane"],
-            rotation_with_z_along(axis),
+            rotation_with_z_along(vector(values["fixed_axis"], "fixed_axis")),
             values["phase"],
         )
 

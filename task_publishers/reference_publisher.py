@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -32,6 +33,22 @@ COMMON_PARAMETERS = (
         read_only=True,
     ),
 )
+
+
+def vectors(values: list[float], name: str, size: int = 3) -> np.ndarray:
+    """A parameter's flat list as rows of `size` finite numbers, or a ValueError naming it."""
+    array = np.asarray(values, dtype=float)
+    if array.size == 0 or array.size % size or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite numbers, {size} per entry, got {list(values)}")
+    return array.reshape(-1, size)
+
+
+def vector(values: list[float], name: str, size: int = 3) -> np.ndarray:
+    """A parameter of exactly `size` finite numbers."""
+    array = np.asarray(values, dtype=float)
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be {size} finite numbers, got {list(values)}")
+    return array
 
 
 class ReferencePublisherNode(ConfiguredNode):

@@ -16,6 +16,8 @@ from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
+from task_publishers.lemniscate import LemniscatePublisherNode
+from task_publishers.waypoints import WaypointsPublisherNode
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 NODES = {
@@ -23,6 +25,8 @@ NODES = {
     "kinematic_controller": KinematicControllerNode,
     "constant_pose_publisher": ConstantPosePublisherNode,
     "circle_publisher": CirclePublisherNode,
+    "lemniscate_publisher": LemniscatePublisherNode,
+    "waypoints_publisher": WaypointsPublisherNode,
 }
 
 

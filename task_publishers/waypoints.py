@@ -1,0 +1,50 @@
+"""waypoints_publisher: poses at given times joined by minimum-jerk segments, the last one held.
+
+Parameters give the waypoints as flat lists: `times` [t_1, t_2, ...] [s], strictly increasing,
+`positions` [x_1, y_1, z_1, x_2, ...] [m] and `orientations_rpy` [roll_1, pitch_1, yaw_1, ...]
+[rad] (empty: every waypoint with the identity orientation). Times count from the first
+sample published.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pinocchio as pin
+
+from kinematic_control.node_support import ParameterSpec, run_node
+from task_publishers.reference_publisher import ReferencePublisherNode, vectors
+from task_publishers.trajectories import Waypoints
+
+PARAMETERS = (
+    ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing."),
+    ParameterSpec("positions", [0.3, 0.5, 0.6, 0.0, 0.6, 0.5], "s_k [m], three per waypoint."),
+    ParameterSpec("orientations_rpy", [], "R_k as roll, pitch, yaw [rad], three per waypoint; empty: identity."),
+)
+
+
+class WaypointsPublisherNode(ReferencePublisherNode):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("waypoints_publisher", PARAMETERS, **kwargs)
+
+    def configure(self, values: dict[str, Any]) -> None:
+        times = list(values["times"])
+        positions = vectors(values["positions"], "positions")
+        if values["orientations_rpy"]:
+            rotations = [pin.rpy.rpyToMatrix(rpy) for rpy in vectors(values["orientations_rpy"], "orientations_rpy")]
+        else:
+            rotations = [pin.rpy.rpyToMatrix(0.0, 0.0, 0.0)] * len(positions)
+        if not len(times) == len(positions) == len(rotations):
+            raise ValueError(
+                f"times, positions and orientations_rpy must give the same number of waypoints, got "
+                f"{len(times)}, {len(positions)} and {len(rotations)}"
+            )
+        self.trajectory = Waypoints(list(zip(times, positions, rotations, strict=True)))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(WaypointsPublisherNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
