@@ -2,7 +2,8 @@
 
     python -m benchmarks [--output results/bench.json] [name ...]
 
-Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics (default: all).
+Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
+realtime_loop_1khz (default: all; the 1 kHz loop records 60 s).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -15,7 +16,14 @@ import time
 from pathlib import Path
 
 import benchmarks
-from benchmarks import control_cycle, inverse_kinematics, lockstep_graph, realtime_jitter
+from benchmarks import (
+    control_cycle,
+    inverse_kinematics,
+    lockstep_graph,
+    realtime_jitter,
+    realtime_loop_1khz,
+    sim_step,
+)
 from benchmarks.report import machine, render, write_json
 
 BENCHMARKS = {
@@ -23,6 +31,8 @@ BENCHMARKS = {
     "lockstep_graph": lockstep_graph,
     "realtime_jitter": realtime_jitter,
     "inverse_kinematics": inverse_kinematics,
+    "sim_step": sim_step,
+    "realtime_loop_1khz": realtime_loop_1khz,
 }
 
 

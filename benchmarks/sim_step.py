@@ -1,0 +1,263 @@
+"""The simulator's step cost on the KR5, per command interface (the core, no ROS).
+
+One `SimulatedRobot.step()` is what robot_sim does per tick before publishing joint_states.
+The sim is built as the node builds it (dt = 1 ms, the 1 kHz loop's, limits enforced, a
+RigidBodyDynamics(robot, substeps=10) model, which the ideal interfaces also use for the
+effort they report, one rnea per step). Before each step, untimed, a new command is set on
+the interface under test, so the robot keeps moving through different configurations:
+- velocity / position (ideal): u = 0.5 sin(pi t) rad/s, q_d = q_0 + 0.25 sin(pi t) rad;
+- effort: tau = G(q) + K (q_d - q) - B qdot (gravity compensation and a joint PD, computed
+  untimed from the state), integrated in 10 sub-steps: 10 aba calls a step;
+- velocity / position with lower_level_control: robot_sim.drives CascadedDrives(robot,
+  DriveGains.for_robot(robot), dt / substeps, model=dynamics.model), sampled at each of the
+  10 sub-steps (drive torque with G(q), then aba).
+Each step is timed alone with perf_counter_ns after a warm-up, the garbage collector off.
+"per sub-step" is the step's median over its 10 sub-steps; the rows below split a sub-step.
+
+Run alone: python -m benchmarks.sim_step
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+import benchmarks  # noqa: F401 - isolates ROS before anything starts it
+from benchmarks.report import collector_off, render, statistics_us
+from kinematic_control.robot_model import RobotModel
+from robot_sim.drives import CascadedDrives, DriveGains
+from robot_sim.dynamics import RigidBodyDynamics
+from robot_sim.simulator import SimulatedRobot
+
+ROBOT = "kuka_kr5"
+DT = 0.001
+SUBSTEPS = 10
+IDEAL_STEPS = 20_000
+DYNAMIC_STEPS = 5_000
+WARMUP = 500
+CALLS = 20_000
+FREQUENCY = 0.5  # Hz of the commanded motion
+VELOCITY_AMPLITUDE = 0.5  # rad/s
+POSITION_AMPLITUDE = 0.25  # rad
+HOLD_BANDWIDTH = 10.0  # rad/s of the effort row's joint PD
+
+COLUMNS = [
+    ("label", "what (KR5, dt 1 ms)"),
+    ("median_us", "median us"),
+    ("p90_us", "p90 us"),
+    ("p99_us", "p99 us"),
+    ("substep_us", "per sub-step us"),
+    ("budget_percent", "% of 1 ms"),
+    ("count", "calls"),
+]
+
+
+def phase(count: int) -> np.ndarray:
+    """sin(2 pi f t_k) for k < count, one column per joint, joints a little out of phase."""
+    t = np.arange(count)[:, None] * DT
+    return np.sin(2.0 * np.pi * FREQUENCY * t + np.linspace(0.0, 1.0, 6)[None, :])
+
+
+def build(robot: RobotModel, drives: bool, dynamics_model: bool = True) -> SimulatedRobot:
+    """The sim as robot_sim builds it (robot_sim/node.py RobotSimNode.configure)."""
+    dynamics = RigidBodyDynamics(robot, SUBSTEPS) if dynamics_model else None
+    lower_level = None
+    if drives:
+        lower_level = CascadedDrives(robot, DriveGains.for_robot(robot), DT / SUBSTEPS, model=dynamics.model)
+    return SimulatedRobot(robot, DT, dynamics=dynamics, drives=lower_level)
+
+
+def time_steps(sim: SimulatedRobot, before: Callable[[int], None], count: int) -> np.ndarray:
+    """The time [ns] of each sim.step(); before(k) sets the k-th command, untimed."""
+    times = np.empty(count, dtype=np.int64)
+    clock = time.perf_counter_ns
+    step = sim.step
+    for index in range(count):
+        before(index)
+        start = clock()
+        step()
+        times[index] = clock() - start
+    return times
+
+
+def measure_steps(
+    label: str, sim: SimulatedRobot, before: Callable[[int], None], count: int, substeps: int | None
+) -> dict[str, Any]:
+    time_steps(sim, before, WARMUP)
+    with collector_off():
+        times = time_steps(sim, lambda k: before(k + WARMUP), count)
+    row = {"label": label, **statistics_us(times)}
+    row["budget_percent"] = 100.0 * row["median_us"] / (DT * 1e6)
+    if substeps:
+        row["substep_us"] = row["median_us"] / substeps
+    row["final_q"] = sim.q.tolist()
+    return row
+
+
+def measure_calls(label: str, call: Callable[[int], object], count: int = CALLS) -> dict[str, Any]:
+    """A part of a sub-step alone, over the same kind of states."""
+    clock = time.perf_counter_ns
+    times = np.empty(count, dtype=np.int64)
+    for index in range(WARMUP):
+        call(index)
+    with collector_off():
+        for index in range(count):
+            start = clock()
+            call(index)
+            times[index] = clock() - start
+    return {"label": label, **statistics_us(times)}
+
+
+def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
+    q0 = robot.initial_positions
+    wave = phase(WARMUP + max(IDEAL_STEPS, DYNAMIC_STEPS))
+    velocities = VELOCITY_AMPLITUDE * wave
+    positions = q0 + POSITION_AMPLITUDE * wave
+    rows = []
+
+    sim = build(robot, drives=False)
+    rows.append(
+        measure_steps(
+            "velocity (ideal): q += u dt, rnea for the effort",
+            sim,
+            lambda k, s=sim: s.set_velocity_command(velocities[k]),
+            IDEAL_STEPS,
+            None,
+        )
+    )
+    sim = build(robot, drives=False, dynamics_model=False)
+    rows.append(
+        measure_steps(
+            "  same without a dynamics model (no effort reported)",
+            sim,
+            lambda k, s=sim: s.set_velocity_command(velocities[k]),
+            IDEAL_STEPS,
+            None,
+        )
+    )
+    sim = build(robot, drives=False)
+    rows.append(
+        measure_steps(
+            "position (ideal): q = q_d within the velocity limits",
+            sim,
+            lambda k, s=sim: s.set_position_command(positions[k]),
+            IDEAL_STEPS,
+            None,
+        )
+    )
+
+    sim = build(robot, drives=False)
+    dynamics = sim.dynamics
+    inertia = np.diag(dynamics.mass_matrix(q0))
+    stiffness, damping = HOLD_BANDWIDTH**2 * inertia, 2.0 * HOLD_BANDWIDTH * inertia
+
+    def effort_command(k: int, s: SimulatedRobot = sim) -> None:
+        tau = dynamics.gravity(s.q) + stiffness * (positions[k] - s.q) - damping * s.velocity
+        s.set_effort_command(tau)
+
+    rows.append(
+        measure_steps(
+            f"effort: rigid-body dynamics, {SUBSTEPS} sub-steps ({SUBSTEPS} aba)",
+            sim,
+            effort_command,
+            DYNAMIC_STEPS,
+            SUBSTEPS,
+        )
+    )
+    sim = build(robot, drives=True)
+    rows.append(
+        measure_steps(
+            f"velocity + lower_level_control drives, {SUBSTEPS} sub-steps",
+            sim,
+            lambda k, s=sim: s.set_velocity_command(velocities[k]),
+            DYNAMIC_STEPS,
+            SUBSTEPS,
+        )
+    )
+    sim = build(robot, drives=True)
+    rows.append(
+        measure_steps(
+            f"position + lower_level_control drives, {SUBSTEPS} sub-steps",
+            sim,
+            lambda k, s=sim: s.set_position_command(positions[k]),
+            DYNAMIC_STEPS,
+            SUBSTEPS,
+        )
+    )
+    return rows
+
+
+def substep_rows(robot: RobotModel) -> list[dict[str, Any]]:
+    """The parts of one sub-step, each alone, at states along the same motion."""
+    dynamics = RigidBodyDynamics(robot, SUBSTEPS)
+    wave = phase(CALLS + WARMUP)
+    qs = robot.initial_positions + POSITION_AMPLITUDE * wave
+    qds = VELOCITY_AMPLITUDE * wave
+    taus = np.array([dynamics.gravity(q) for q in qs])
+    drives = CascadedDrives(robot, DriveGains.for_robot(robot), DT / SUBSTEPS, model=dynamics.model)
+    drives.set_velocity_target(qds[0])
+    sim = build(robot, drives=False)
+    model, data = dynamics.model, dynamics.data
+    return [
+        measure_calls(
+            "  sub-step part: dynamics.acceleration (losses + aba)",
+            lambda k: dynamics.acceleration(qs[k], qds[k], taus[k]),
+        ),
+        measure_calls("    pin.aba alone", lambda k: pin.aba(model, data, qs[k], qds[k], taus[k])),
+        measure_calls("    dynamics.losses (D qd + F_c tanh(qd / v_eps))", lambda k: dynamics.losses(qds[k])),
+        measure_calls("  sub-step part: drives.torque (PI, G(q), clip)", lambda k: drives.torque(qs[k], qds[k])),
+        measure_calls(
+            "    pin.computeGeneralizedGravity alone", lambda k: pin.computeGeneralizedGravity(model, data, qs[k])
+        ),
+        measure_calls("  sub-step part: _within_limits (clip q, qd)", lambda k: sim._within_limits(qs[k], qds[k])),
+        measure_calls(
+            "  sub-step part: clip tau + semi-implicit Euler update",
+            lambda k: (
+                np.clip(taus[k], -robot.effort_limit, robot.effort_limit),
+                qds[k] + taus[k] * 1e-4,
+                qs[k] + qds[k] * 1e-4,
+            ),
+        ),
+        measure_calls("  (timer + call overhead)", lambda k: None),
+    ]
+
+
+def run() -> dict[str, Any]:
+    robot = RobotModel.shipped(ROBOT)
+    rows = interface_rows(robot)
+    parts = substep_rows(robot)
+    by_label = {row["label"]: row for row in rows}
+    effort = next(row for label, row in by_label.items() if label.startswith("effort"))
+    drives = next(row for label, row in by_label.items() if label.startswith("velocity + lower"))
+    moved = max(float(np.max(np.abs(np.asarray(row["final_q"]) - robot.initial_positions))) for row in rows)
+    notes = [
+        f"KR5, dt {DT * 1e3:g} ms, {SUBSTEPS} sub-steps of {DT / SUBSTEPS * 1e6:g} us, limits enforced; "
+        f"{IDEAL_STEPS} ideal / {DYNAMIC_STEPS} dynamic steps after {WARMUP} warm-up, each timed alone, "
+        "a new command set (untimed) before each; gc off while timing; "
+        f"the robot moved up to {moved:.2f} rad from its start.",
+        f"per dynamics sub-step: effort {effort['substep_us']:.1f} us, velocity with drives "
+        f"{drives['substep_us']:.1f} us; '% of 1 ms' is the median step against a 1 kHz tick.",
+    ]
+    for row in rows:
+        row.pop("final_q")
+    return {
+        "name": "sim_step",
+        "title": "sim step: SimulatedRobot.step() on the KR5 per interface (core, no ROS)",
+        "columns": COLUMNS,
+        "rows": rows + parts,
+        "targets": [],
+        "notes": notes,
+    }
+
+
+def main() -> int:
+    print(render(run()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
