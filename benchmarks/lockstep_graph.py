@@ -99,8 +99,8 @@ class TimedSim(RobotSimNode):
         self.done = Future()
         return self.done
 
-    def on_velocity_command(self, message: Float64MultiArray) -> None:
-        super().on_velocity_command(message)
+    def accepted(self) -> None:
+        super().accepted()  # lockstep: one step per accepted command
         if self.goal is not None:
             index = self.sim.steps - self.first
             if 0 < index < self.stamps.size:

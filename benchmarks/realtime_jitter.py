@@ -22,7 +22,6 @@ import numpy as np
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
 from benchmarks.report import render
@@ -64,10 +63,10 @@ class StampedSim(RobotSimNode):
         super().publish_state()
         self.published_ns = time.perf_counter_ns()
 
-    def on_velocity_command(self, message: Float64MultiArray) -> None:
+    def on_command(self, interface, setter, values) -> None:
         if self.recording:
             self.latencies.append(time.perf_counter_ns() - self.published_ns)
-        super().on_velocity_command(message)
+        super().on_command(interface, setter, values)
 
 
 def _row(label: str, values_ns: np.ndarray, late: int | str = "") -> dict[str, Any]:

@@ -131,7 +131,9 @@ class KinematicControllerNode(ConfiguredNode):
         self.last_rejection = ""
         self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output.interface}_commands", 10)
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
-        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
+        # In wall time only the newest state matters (a backlog would be answered late);
+        # in lockstep every state is one step and is answered once.
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
         self.diagnostics = Diagnostics(self, self.report)
