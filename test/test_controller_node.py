@@ -90,8 +90,9 @@ def test_bad_states_and_targets_are_refused_counted_and_change_nothing(graph):
     other_tool = reference_message(good_target, 0, "base_link", "flange")
     empty = MultiDOFJointTrajectory()
     infinite = reference_message(PoseReference(np.array([math.inf, 0, 0])), 0, "base_link", "tool0")
-    for message in bad_states:
+    for count, message in enumerate(bad_states, start=1):  # one at a time: in wall time only the newest state is kept
         probe.states.publish(message)
+        graph.spin_until(lambda n=count: controller.rejected["joint_states"] == n, 5, f"{count} bad states refused")
     for message in (wrong_frame, not_unit, nan_target):
         probe.targets.publish(message)
     for message in (other_tool, empty, infinite):
