@@ -32,7 +32,10 @@ from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
 from kinematic_control.messages import reference_message, reference_samples
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_law import damped_pinv_solve
+from kinematic_controller.control_functions import LinearControl
+from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
+from kinematic_controller.tasks import MidpointTask, RelativePositionTask, StackedTask
+from task_publishers.trajectories import Circle
 
 CYCLES = 20_000
 WARMUP = 2_000
@@ -210,10 +213,31 @@ def uaibot_rows(configurations: np.ndarray) -> tuple[list[dict[str, Any]], dict[
     return rows, agreement
 
 
+def two_arm_stack() -> list[dict[str, Any]]:
+    """Example 3's cycle: Darwin Mini's two arms, the stack [relative position; midpoint], F = -5 r."""
+    robot = RobotModel.shipped("darwin_mini_arms")
+    stack = StackedTask(
+        [
+            RelativePositionTask.from_configuration(robot, "left_hand", "right_hand"),
+            MidpointTask(robot, "left_hand", "right_hand"),
+        ]
+    )
+    law = KinematicControlLaw(stack, LinearControl(5.0))
+    reference = Circle(0.05, [0.35, 0.0, 0.6], 2 * np.pi / 3, "yz").sample(0.3)
+    kinematics = Kinematics(robot)
+    rows = list(random_configurations(robot, CYCLES))
+
+    def cycle(q: np.ndarray) -> None:
+        kinematics.update(q)
+        law.compute(kinematics, reference)
+
+    return [measure("two-arm stack (Example 3): cycle = update + compute", cycle, rows, WARMUP)]
+
+
 def run() -> dict[str, Any]:
     robot, _, _ = example_1_setup()
     configurations = random_configurations(robot, CYCLES)
-    rows = ours(configurations)
+    rows = ours(configurations) + two_arm_stack()
     uaibot, agreement = uaibot_rows(configurations[:UAIBOT_CYCLES])
     rows += uaibot
     cycle = rows[0]["median_us"]
