@@ -43,6 +43,7 @@ from kinematic_control.node_support import (
 )
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModelError
+from kinematic_control.time import seconds
 from kinematic_controller.configuration import (
     CONTROL_FUNCTIONS,
     TASK_TYPES,
@@ -54,9 +55,11 @@ from kinematic_controller.configuration import (
     stack_control_function,
 )
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
+from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
 from kinematic_controller.joint_control import ComputedTorqueControl
 from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput, limit_velocity
 from kinematic_controller.reference_buffer import ReferenceBuffer
+from kinematic_controller.supervision import Sphere, Supervisor
 from robot_sim.dynamics import RigidBodyDynamics
 
 PARAMETERS = ROBOT_PARAMETERS + (
@@ -106,6 +109,43 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("effort_kp", 400.0, "Effort output: Kp [1/s^2] of computed torque.", minimum=1e-9, maximum=1e9),
     ParameterSpec("effort_kd", 40.0, "Effort output: Kd [1/s] of computed torque.", minimum=0.0, maximum=1e9),
     ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.", minimum=0.0, maximum=1e6),
+    ParameterSpec(
+        "failure_detection",
+        False,
+        "Detect a stalled task error and apply the notes' remedy: a short random joint motion, then the law again.",
+    ),
+    ParameterSpec(
+        "stall_window",
+        1.0,
+        "Stalled: ||r|| fell by less than stall_min_decrease in this time [s].",
+        minimum=1e-3,
+        maximum=3600.0,
+    ),
+    ParameterSpec(
+        "stall_min_decrease", 0.05, "The fraction ||r|| must fall by per window.", minimum=1e-6, maximum=0.999
+    ),
+    ParameterSpec("recovery_duration", 0.5, "Length of the random motion [s].", minimum=1e-3, maximum=60.0),
+    ParameterSpec(
+        "recovery_amplitude", 1.0, "Peak joint speed of the random motion [rad/s].", minimum=1e-6, maximum=100.0
+    ),
+    ParameterSpec("supervise", False, "Stop before a joint-limit margin or an obstacle's safety distance is crossed."),
+    ParameterSpec(
+        "joint_limit_margin",
+        0.05,
+        "Supervision: distance kept from each position limit [rad or m].",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    ParameterSpec("obstacles", [], "Supervision: spheres x, y, z, radius [m], four numbers each."),
+    ParameterSpec(
+        "safety_distance", 0.05, "Supervision: least clearance from an obstacle [m].", minimum=0.0, maximum=100.0
+    ),
+    ParameterSpec(
+        "supervised_frames",
+        [],
+        "Supervision: frames kept clear of the obstacles; empty: the end effector.",
+        empty_type=Parameter.Type.STRING_ARRAY,
+    ),
 )
 
 TARGET_POSE, REFERENCE = "target_pose", "reference"
@@ -124,6 +164,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.source: str | None = None
         self.pending_state: tuple[int, np.ndarray, np.ndarray | None] | None = None
         self.velocity_scale = 1.0
+        self.supervision_reason = ""
         self.last_answered_ns: int | None = None
         self.last_task_value: np.ndarray | None = None
         self.cycles = 0
@@ -184,6 +225,8 @@ class KinematicControllerNode(ConfiguredNode):
         ]
         self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
         self.law = self._law(values, self.start_positions)
+        self.recovery = self._recovery(values, self.law)
+        self.supervisor = self._supervisor(values)
         self.output = self._output(values)
 
     def _law(self, values: dict[str, Any], start: np.ndarray | None) -> KinematicControlLaw | None:
@@ -213,6 +256,32 @@ class KinematicControllerNode(ConfiguredNode):
                 values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
             )
         return KinematicControlLaw(task, control_function, values["damping"])
+
+    def _recovery(self, values: dict[str, Any], law: KinematicControlLaw | None) -> RecoveringLaw | None:
+        if not values["failure_detection"] or law is None:
+            return None
+        detector = StallDetector(values["stall_window"], values["stall_min_decrease"], values["convergence_tolerance"])
+        return RecoveringLaw(law, detector, values["recovery_duration"], values["recovery_amplitude"], seed=0)
+
+    def _supervisor(self, values: dict[str, Any]) -> Supervisor | None:
+        if not values["supervise"]:
+            return None
+        numbers = np.asarray(values["obstacles"], dtype=float)
+        if numbers.size % 4:
+            raise ValueError(f"obstacles must be x, y, z, radius per sphere, got {len(numbers)} numbers")
+        spheres = [Sphere(tuple(row[:3]), row[3], f"obstacle_{i + 1}") for i, row in enumerate(numbers.reshape(-1, 4))]
+        frames = values["supervised_frames"] or [self.end_effector_frame]
+        try:
+            return Supervisor(
+                self.robot,
+                values["joint_limit_margin"],
+                spheres,
+                frames,
+                values["safety_distance"],
+                values["command_period"],
+            )
+        except RobotModelError as error:
+            raise ValueError(f"supervised_frames: {error}") from error
 
     def _output(self, values: dict[str, Any]) -> Output:
         """The output object; built once (its integral is state), but for live effort gains."""
@@ -300,12 +369,25 @@ class KinematicControllerNode(ConfiguredNode):
             self.start_positions = q
         if self.law is None:  # a task takes its offset from this first state
             self.law = self._law(self.parameter_values, q)
+            self.recovery = self._recovery(self.parameter_values, self.law)
             self.get_logger().info(f"{self.law!r}")
         self.kinematics.update(q)
-        step = self.law.compute(self.kinematics, reference)
+        if self.recovery is None:
+            step = self.law.compute(self.kinematics, reference)
+        else:
+            state = self.recovery.state
+            step = self.recovery.compute(self.kinematics, reference, seconds(stamp))
+            if self.recovery.state != state:
+                self.get_logger().warning(f"task error {self.recovery.state} (was {state})")
         u = step.command
         if self.parameter_values["limit_velocity"]:
             u, self.velocity_scale = limit_velocity(u, self.robot.velocity_limit)
+        if self.supervisor is not None:
+            verdict = self.supervisor.check(q, u)
+            if not verdict.allowed and verdict.reason != self.supervision_reason:
+                self.get_logger().warning(f"supervisor: {verdict.reason}")
+            self.supervision_reason = "" if verdict.allowed else verdict.reason
+            u = verdict.command
         self.pending_state = None
         self.last_answered_ns = stamp
         if self.exact_sync:
@@ -334,6 +416,16 @@ class KinematicControllerNode(ConfiguredNode):
             return WARN, f"waiting for {waiting}", values
         largest = float(np.max(np.abs(self.last_task_value)))
         values["max_abs_task_error"] = f"{largest:.6g}"
+        if self.recovery is not None:
+            values["failure_detection"] = (
+                f"{self.recovery.state}, {self.recovery.stall_count} stalls, {self.recovery.recovery_count} recoveries"
+            )
+            if self.recovery.state != "tracking":
+                return WARN, f"task error stalled: {self.recovery.state}", values
+        if self.supervisor is not None:
+            values["supervisor_stops"] = self.supervisor.stop_count
+            if self.supervision_reason:
+                return WARN, f"stopped by the supervisor: {self.supervision_reason}", values
         if largest < self.parameter_values["convergence_tolerance"]:
             return OK, "converged", values
         return OK, "tracking", values
