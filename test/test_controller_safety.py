@@ -49,13 +49,12 @@ def test_the_supervisor_stops_the_kr5_before_an_obstacle_on_its_path(graph):
     clearance = np.linalg.norm(end_effector_path(KR5, positions, "tool0") - obstacle, axis=1) - radius
     assert clearance.min() >= safety - 1e-6, f"the end effector came within {clearance.min():.4f} m of the sphere"
     assert controller.supervisor.stop_count > 0
-    level, message, values = controller.report()
+    _, message, _ = controller.report()
     assert "supervisor" in message and "obstacle_1" in message and "tool0" in message, message
 
 
 def test_failure_detection_frees_a_stretched_arm_the_plain_law_cannot_move(graph):
     """two_link_planar stretched along world x, target on that axis: J_r has no row along it."""
-    arm = RobotModel.shipped("two_link_planar")
     target = PoseReference(np.array([0.5, 0.0, 0.0]))
     runs = {}
     for detection in (False, True):
@@ -79,10 +78,8 @@ def test_failure_detection_frees_a_stretched_arm_the_plain_law_cannot_move(graph
         targets.publish(pose_stamped(target, 0, "base_link"))
         graph.spin_until(lambda s=sim: s.sim.steps >= 800, 60, "800 lockstep steps")
         runs[detection] = (np.max(np.abs(controller.last_task_value)), controller.recovery, controller.report())
-        for node in (sim, controller, client):  # the next run's nodes must not hear these
+        for node in (sim, controller, client):  # no longer spun: the next run's nodes do not hear these
             graph.executor.remove_node(node)
-            graph.nodes.remove(node)
-            node.destroy_node()
     stuck, _, _ = runs[False]
     freed, recovery, (_, _, values) = runs[True]
     assert stuck > 1.0, f"the plain law should stay stuck, max |r_i| = {stuck}"
