@@ -1,0 +1,111 @@
+r"""Damping that grows near kinematic singularities (notes 001: rank-deficient J, where small
+task velocities need large joint velocities).
+
+The notes' law (000) damps its pseudoinverse with a constant eps. With the SVD
+J_r = U S V^T the damped solution is
+
+    J_r^{+(eps)} b = sum_i  sigma_i / (sigma_i^2 + eps)  v_i u_i^T b,
+
+so a constant eps trades, once for all configurations, the accuracy far from singularities
+(eps / sigma_i^2 of each component is lost) against the joint speed near one (at most
+|b| / (2 sqrt(eps)), at sigma_i = sqrt(eps)). The adaptive rule of Nakamura and Hanafusa
+(1986), in the form of Chiaverini (1997), damps only where the smallest singular value
+sigma_min falls below a threshold:
+
+    eps(sigma_min) = eps_0                                          sigma_min >= threshold
+    eps(sigma_min) = eps_0 + eps_max ( 1 - (sigma_min / threshold)^2 )   sigma_min < threshold
+
+Here eps is the term added to J J^T, the square of those papers' damping factor lambda
+(lambda^2 = lambda_max^2 (1 - (sigma_min / threshold)^2)); eps_0 keeps the solve positive
+definite at sigma_min = 0. eps is continuous in sigma_min and equals eps_0 (the constant
+law's eps) everywhere away from singularities, so there the two laws give the same command.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.robot_model import Kinematics
+from kinematic_controller.control_functions import ControlFunction
+from kinematic_controller.control_law import ControlStep, KinematicControlLaw, damped_pinv_solve
+from kinematic_controller.tasks import Task
+
+
+def smallest_singular_value(matrix: np.ndarray) -> float:
+    """sigma_min of A (m, n): the smallest of its min(m, n) singular values (0 when rank-deficient)."""
+    if matrix.size == 0:
+        return 0.0
+    return float(np.linalg.svd(matrix, compute_uv=False)[-1])
+
+
+class SingularityDiagnostics(NamedTuple):
+    """What the adaptive law used in one cycle: sigma_min of J_r and the eps it chose."""
+
+    sigma_min: float
+    damping: float
+
+
+class AdaptiveDamping:
+    """eps(sigma_min) = eps_0 + eps_max (1 - (sigma_min / threshold)^2) below the threshold, else eps_0.
+
+    Args:
+        eps_0: the damping away from singularities, > 0 (the notes' 1e-3).
+        sigma_threshold: where the extra damping starts [J_r's unit, m/rad for a position task], > 0.
+        eps_max: the extra damping at sigma_min = 0, >= 0.
+    """
+
+    def __init__(self, eps_0: float, sigma_threshold: float, eps_max: float) -> None:
+        for name, value in (("eps_0", eps_0), ("sigma_threshold", sigma_threshold)):
+            if not np.isfinite(value) or value <= 0.0:
+                raise ValueError(f"{name} must be finite and > 0, got {value}")
+        if not np.isfinite(eps_max) or eps_max < 0.0:
+            raise ValueError(f"eps_max must be finite and >= 0, got {eps_max}")
+        self.eps_0, self.sigma_threshold, self.eps_max = float(eps_0), float(sigma_threshold), float(eps_max)
+
+    def __call__(self, sigma_min: float) -> float:
+        """eps for a smallest singular value sigma_min >= 0."""
+        if sigma_min >= self.sigma_threshold:
+            return self.eps_0
+        ratio = sigma_min / self.sigma_threshold
+        return self.eps_0 + self.eps_max * (1.0 - ratio * ratio)
+
+    def for_jacobian(self, jacobian: np.ndarray) -> SingularityDiagnostics:
+        """sigma_min of J_r and eps(sigma_min)."""
+        sigma_min = smallest_singular_value(jacobian)
+        return SingularityDiagnostics(sigma_min, self(sigma_min))
+
+    def __repr__(self) -> str:
+        return f"AdaptiveDamping(eps_0={self.eps_0}, sigma_threshold={self.sigma_threshold}, eps_max={self.eps_max})"
+
+
+class AdaptiveDampingLaw(KinematicControlLaw):
+    """u = J_r^{+(eps(sigma_min))} (F(r) - dr/dt): the notes' law with `AdaptiveDamping`'s eps.
+
+    The same `compute(kinematics, reference) -> ControlStep` as `KinematicControlLaw`, and the
+    same damped solve (`damped_pinv_solve`), so with sigma_min >= threshold the command is
+    the constant-eps law's with eps = eps_0, bit for bit. `last` holds the latest
+    `SingularityDiagnostics` (sigma_min and eps used); `damping` is eps_0.
+
+    Args:
+        task, control_function: as `KinematicControlLaw`.
+        damping: the `AdaptiveDamping` rule.
+    """
+
+    def __init__(self, task: Task, control_function: ControlFunction, damping: AdaptiveDamping) -> None:
+        if not isinstance(damping, AdaptiveDamping):
+            raise TypeError(f"damping must be an AdaptiveDamping, got {type(damping).__name__}")
+        super().__init__(task, control_function, damping.eps_0)
+        self.adaptive_damping = damping
+        self.last: SingularityDiagnostics | None = None
+
+    def compute(self, kinematics: Kinematics, reference: PoseReference) -> ControlStep:
+        evaluation = self.task.evaluate(kinematics, reference)
+        rate = self.control_function(evaluation.value) - evaluation.feedforward
+        self.last = self.adaptive_damping.for_jacobian(evaluation.jacobian)
+        return ControlStep(damped_pinv_solve(evaluation.jacobian, rate, self.last.damping), evaluation.value)
+
+    def __repr__(self) -> str:
+        return f"AdaptiveDampingLaw({self.task!r}, {self.control_function!r}, {self.adaptive_damping!r})"

@@ -1,0 +1,270 @@
+"""Adaptive damping near singularities: the rule, its diagnostics, equality with the constant-eps law
+away from singularities, and what it does at singular starts (KR5 wrist at q5 = 0, Darwin Mini's
+straight elbows), measured against the constant-eps law."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from kinematic_control.closed_loop import ClosedLoopRun, run_closed_loop
+from kinematic_control.pose_reference import PoseReference
+from kinematic_control.robot_model import Kinematics, RobotModel
+from kinematic_controller.control_functions import LinearControl
+from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
+from kinematic_controller.singularity import (
+    AdaptiveDamping,
+    AdaptiveDampingLaw,
+    SingularityDiagnostics,
+    smallest_singular_value,
+)
+from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
+from robot_sim.simulator import SimulatedRobot
+from task_publishers.trajectories import Circle, ConstantPose, offset_pose
+
+DT, EPS_0 = 0.01, 1e-3
+
+
+@pytest.fixture(scope="module")
+def kr5() -> RobotModel:
+    return RobotModel.shipped("kuka_kr5")
+
+
+@pytest.fixture(scope="module")
+def arms() -> RobotModel:
+    return RobotModel.shipped("darwin_mini_arms")
+
+
+class Recorder:
+    """Wraps a law; keeps sigma_min of J_r at every cycle."""
+
+    def __init__(self, law: KinematicControlLaw) -> None:
+        self.law, self.sigma_min, self.damping = law, [], []
+
+    def compute(self, kinematics: Kinematics, reference: PoseReference):
+        step = self.law.compute(kinematics, reference)
+        self.sigma_min.append(smallest_singular_value(self.law.task.evaluate(kinematics, reference).jacobian))
+        if isinstance(self.law, AdaptiveDampingLaw):
+            self.damping.append(self.law.last.damping)
+        return step
+
+
+def errors(run: ClosedLoopRun) -> np.ndarray:
+    """|r(q_k, t_k)| per cycle."""
+    return np.linalg.norm(run.task_values, axis=1)
+
+
+# The rule ------------------------------------------------------------------------------------
+
+
+def test_rule_is_eps_0_above_the_threshold_and_grows_to_eps_0_plus_eps_max_at_zero():
+    rule = AdaptiveDamping(eps_0=1e-3, sigma_threshold=0.1, eps_max=0.05)
+    assert rule(0.5) == rule(0.1) == 1e-3
+    assert rule(0.0) == pytest.approx(0.051)
+    assert rule(0.05) == pytest.approx(1e-3 + 0.05 * (1 - 0.25))
+    assert rule(0.1 - 1e-12) == pytest.approx(1e-3, abs=1e-12), "eps jumps at the threshold"
+    sigmas = np.linspace(0.0, 0.2, 101)
+    assert np.all(np.diff([rule(s) for s in sigmas]) <= 0.0), "eps should not grow with sigma_min"
+
+
+@pytest.mark.parametrize(
+    ("arguments", "name"),
+    [((0.0, 0.1, 0.05), "eps_0"), ((1e-3, -0.1, 0.05), "sigma_threshold"), ((1e-3, 0.1, float("nan")), "eps_max")],
+)
+def test_rule_refuses_bad_parameters_by_name(arguments, name):
+    with pytest.raises(ValueError, match=name):
+        AdaptiveDamping(*arguments)
+
+
+def test_law_reports_sigma_min_and_the_eps_it_used(kr5):
+    kinematics = Kinematics(kr5)
+    kinematics.update(kr5.initial_positions)  # q5 = 0: the full pose's J_r is singular
+    task = PoseTask(kr5, "tool0")
+    rule = AdaptiveDamping(EPS_0, 0.1, 0.05)
+    law = AdaptiveDampingLaw(task, LinearControl(2.0), rule)
+    reference = PoseReference(np.array([0.1, 0.5, 0.7]), pin.exp3(np.array([0.0, 0.0, 0.5])))
+    step = law.compute(kinematics, reference)
+    evaluation = task.evaluate(kinematics, reference)
+    sigma = np.linalg.svd(evaluation.jacobian, compute_uv=False)[-1]
+    assert isinstance(law.last, SingularityDiagnostics)
+    assert law.last.sigma_min == pytest.approx(sigma, abs=1e-15) and sigma < 1e-12
+    assert law.last.damping == pytest.approx(0.051)
+    rate = -2.0 * evaluation.value - evaluation.feedforward
+    np.testing.assert_allclose(step.command, damped_pinv_solve(evaluation.jacobian, rate, 0.051), atol=1e-15)
+    assert "AdaptiveDamping(eps_0=0.001, sigma_threshold=0.1, eps_max=0.05)" in repr(law)
+    with pytest.raises(TypeError, match="AdaptiveDamping"):
+        AdaptiveDampingLaw(task, LinearControl(2.0), 0.001)
+
+
+def test_more_damping_never_brings_the_task_rate_closer_to_what_F_asks():
+    """Why adaptive damping cannot make a singular direction converge faster than the constant
+    eps_0 law: J J^{+(eps)} = U diag(sigma^2 / (sigma^2 + eps)) U^T, so the residual
+    |J u(eps) - b| grows with eps along every singular direction. It buys smaller |u|."""
+    rng = np.random.default_rng(2)
+    for shape in [(3, 6), (6, 6), (4, 6)]:
+        for _ in range(50):
+            jacobian = rng.normal(size=shape) @ np.diag(rng.uniform(0.0, 1.0, shape[1]) ** 3)
+            b = rng.normal(size=shape[0])
+            residuals, speeds = [], []
+            for eps in (1e-6, 1e-4, 1e-3, 1e-2, 0.05):
+                u = damped_pinv_solve(jacobian, b, eps)
+                residuals.append(np.linalg.norm(jacobian @ u - b))
+                speeds.append(np.linalg.norm(u))
+            assert np.all(np.diff(residuals) >= -1e-12), residuals
+            assert np.all(np.diff(speeds) <= 1e-12), speeds
+
+
+# Away from singularities ------------------------------------------------------------------
+
+
+def kr5_reaching(robot: RobotModel, law: KinematicControlLaw) -> ClosedLoopRun:
+    """Example 1's offset for the position task from UAIBot's q0, 6 s: sigma_min(J_v) >= 0.17."""
+    kinematics = Kinematics(robot)
+    kinematics.update(robot.initial_positions)
+    target = offset_pose(kinematics.pose(robot.frame_id("tool0")), [-0.3, 0.2, -0.3], [0.0, 0.0, 0.0])
+    return run_closed_loop(law, SimulatedRobot(robot, DT), target.sample, 600)
+
+
+def example_3_task(robot: RobotModel, start: np.ndarray) -> Task:
+    return StackedTask(
+        [
+            RelativePositionTask.from_configuration(robot, "left_hand", "right_hand", start),
+            MidpointTask(robot, "left_hand", "right_hand"),
+        ]
+    )
+
+
+def darwin_example_3(robot: RobotModel, law: KinematicControlLaw, start: np.ndarray, seconds: float = 12.0):
+    ball = Circle(radius=0.05, center=[0.35, 0.0, 0.6], angular_speed=2 * np.pi / 3, plane="yz")
+    return run_closed_loop(law, SimulatedRobot(robot, DT, start), ball.sample, round(seconds / DT))
+
+
+@pytest.mark.parametrize("case", ["kr5_position", "darwin_example_3"])
+def test_above_the_threshold_adaptive_damping_gives_the_constant_laws_commands(kr5, arms, case):
+    """With sigma_min > threshold at every cycle and eps_0 = the constant eps, both laws make the
+    same damped solve: the commands agree to 1e-12 (in fact bit for bit). Darwin's Example 3 runs
+    close to the straight-elbow singularity (sigma_min 0.0049 .. 0.068), so its threshold is 0.004."""
+    if case == "kr5_position":
+        task, threshold = PoseTask(kr5, "tool0", aligned_axes=""), 0.1
+
+        def runner(law):
+            return kr5_reaching(kr5, law)
+
+    else:
+        task, threshold = example_3_task(arms, arms.initial_positions), 0.004
+
+        def runner(law):
+            return darwin_example_3(arms, law, arms.initial_positions)
+
+    gain = LinearControl(2.0 if case == "kr5_position" else 5.0)
+    constant = Recorder(KinematicControlLaw(task, gain, EPS_0))
+    adaptive = Recorder(AdaptiveDampingLaw(task, gain, AdaptiveDamping(EPS_0, threshold, 0.05)))
+    constant_run, adaptive_run = runner(constant), runner(adaptive)
+    assert min(constant.sigma_min) > threshold, f"sigma_min fell to {min(constant.sigma_min):.3g}"
+    assert set(adaptive.damping) == {EPS_0}
+    difference = np.abs(adaptive_run.commands - constant_run.commands).max()
+    assert difference <= 1e-12, f"commands differ by {difference:.3g}"
+
+
+# Singular starts ------------------------------------------------------------------------
+
+
+def kr5_turn_at_the_wrist_singularity(robot: RobotModel, law: KinematicControlLaw) -> ClosedLoopRun:
+    """From UAIBot's q0 (q5 = 0: joints 4 and 6 aligned, rank J = 5), hold the tool's position and
+    turn it 1 rad about the world's z: that twist has a 0.49 component along the lost direction.
+    Full pose task, F = -2 r, limits enforced, 5 s."""
+    kinematics = Kinematics(robot)
+    kinematics.update(robot.initial_positions)
+    pose = kinematics.pose(robot.frame_id("tool0"))
+    target = ConstantPose(pose.position, pin.exp3(np.array([0.0, 0.0, 1.0])) @ pose.rotation)
+    return run_closed_loop(law, SimulatedRobot(robot, DT), target.sample, 500)
+
+
+def test_kr5_wrist_singularity_lost_direction_is_what_the_turn_needs(kr5):
+    kinematics = Kinematics(kr5)
+    kinematics.update(kr5.initial_positions)
+    assert kr5.initial_positions[4] == 0.0
+    u, sigma, _ = np.linalg.svd(kinematics.jacobian(kr5.frame_id("tool0")))
+    assert sigma[-1] < 1e-15 and sigma[-2] > 0.19
+    assert abs(u[5, -1]) > 0.45, f"the lost twist {u[:, -1].round(3)} has no z rotation"
+
+
+def test_kr5_at_q5_0_adaptive_damping_falls_faster_than_the_equally_damped_constant_law_and_slower_than_eps_0(kr5):
+    """The measured trade, |r| from 0.650 (after 2 s, after 5 s) and peak |u|:
+        constant eps_0 = 1e-3:            0.0127, 2.9e-4,  5.47 rad/s
+        adaptive (1e-3, 0.1, 0.05):       0.305,  1.17e-2, 1.39 rad/s
+        constant eps_0 + eps_max = 0.051: 0.308,  4.8e-2,  0.87 rad/s
+    Against a constant law damped as much as the adaptive one is at sigma_min = 0, the adaptive
+    law's error after 5 s is 4.1x smaller (equal while sigma_min is below the threshold, ahead
+    once it is past); against the notes' constant eps_0 it is 40x larger, for a 3.9x lower peak
+    joint speed. The constant eps_0 law does not stall at this singularity."""
+    task = PoseTask(kr5, "tool0")
+    rule = AdaptiveDamping(EPS_0, 0.1, 0.05)
+    laws = {
+        "constant": KinematicControlLaw(task, LinearControl(2.0), EPS_0),
+        "adaptive": AdaptiveDampingLaw(task, LinearControl(2.0), rule),
+        "heavy": KinematicControlLaw(task, LinearControl(2.0), EPS_0 + rule.eps_max),
+    }
+    runs = {name: kr5_turn_at_the_wrist_singularity(kr5, law) for name, law in laws.items()}
+    final = {name: errors(run)[-1] for name, run in runs.items()}
+    peak = {name: np.abs(run.commands).max() for name, run in runs.items()}
+    assert errors(runs["adaptive"])[0] == pytest.approx(0.65, abs=0.01)
+    assert final["adaptive"] < 0.02, f"the adaptive law's error after 5 s is {final['adaptive']:.3g}"
+    assert final["heavy"] > 3.0 * final["adaptive"], final
+    assert peak["constant"] > 3.0 * peak["adaptive"], peak
+    assert final["constant"] < final["adaptive"] / 10.0, final
+
+
+def straight_elbows(robot: RobotModel) -> np.ndarray:
+    """Example 3's shoulders with joints 2 and 3 of both arms at 0: both arms stretched, J_v of
+    each hand rank 2, the stacked J_r rank 4."""
+    q = robot.initial_positions.copy()
+    q[[1, 2, 4, 5]] = 0.0
+    return q
+
+
+def test_darwin_straight_elbows_the_constant_law_escapes_and_adaptive_damping_stalls(arms):
+    """The ball's target moved 5 cm towards the shoulders and down (+2 cm sideways) needs the
+    radial motion a stretched arm has lost. F = -5 r, limits enforced, 5 s. |r|:
+        constant eps_0 = 1e-3:            0.0735 -> 1.1e-6 (the elbows bend, sigma_min up to 0.032)
+        adaptive (1e-3, 0.05, 0.01):      0.0735 -> 0.0138 (sigma_min stays below 0.0043)
+        constant eps_0 + eps_max = 0.011: 0.0735 -> 0.0138
+    Along a direction with singular value sigma the task falls at K sigma^2 / (sigma^2 + eps); the
+    extra damping slows exactly the escape the constant law makes, so at an exact singularity
+    adaptive damping behaves as the heavily damped constant law (peak |u| 0.67 against 0.73 rad/s)."""
+    start = straight_elbows(arms)
+    task = example_3_task(arms, start)
+    kinematics = Kinematics(arms)
+    kinematics.update(start)
+    sigma = np.linalg.svd(task.evaluate(kinematics, PoseReference(np.zeros(3))).jacobian, compute_uv=False)
+    assert np.all(sigma[-2:] < 1e-15) and sigma[-3] > 0.3
+    hands = [kinematics.placement(arms.frame_id(f"{side}_hand")).translation for side in ("left", "right")]
+    target = ConstantPose(0.5 * (hands[0] + hands[1]) + np.array([-0.05, 0.02, -0.05]), np.eye(3))
+    rule = AdaptiveDamping(EPS_0, 0.05, 0.01)
+    laws = {
+        "constant": Recorder(KinematicControlLaw(task, LinearControl(5.0), EPS_0)),
+        "adaptive": Recorder(AdaptiveDampingLaw(task, LinearControl(5.0), rule)),
+        "heavy": Recorder(KinematicControlLaw(task, LinearControl(5.0), EPS_0 + rule.eps_max)),
+    }
+    final = {
+        name: errors(run_closed_loop(law, SimulatedRobot(arms, DT, start), target.sample, 500))[-1]
+        for name, law in laws.items()
+    }
+    assert final["constant"] < 1e-5, final
+    assert final["adaptive"] > 1e-2 and final["heavy"] > 1e-2, final
+    assert final["adaptive"] == pytest.approx(final["heavy"], rel=0.05), final
+    assert max(laws["constant"].sigma_min) > 0.03 and max(laws["adaptive"].sigma_min) < 0.005
+
+
+def test_darwin_example_3_from_straight_elbows_both_laws_keep_the_ball(arms):
+    """Example 3's circle itself from straight elbows: after 5 s |r| is 0.0037 (constant, already
+    Example 3's periodic ripple) and 0.0064 (adaptive, 0.05, 0.01)."""
+    start = straight_elbows(arms)
+    task = example_3_task(arms, start)
+    rule = AdaptiveDamping(EPS_0, 0.05, 0.01)
+    constant = darwin_example_3(arms, KinematicControlLaw(task, LinearControl(5.0), EPS_0), start, 5.0)
+    adaptive = darwin_example_3(arms, AdaptiveDampingLaw(task, LinearControl(5.0), rule), start, 5.0)
+    assert errors(constant)[0] == pytest.approx(0.073, abs=1e-3)
+    assert errors(constant)[-1] < 0.005 and errors(adaptive)[-1] < 0.01
+    assert errors(adaptive)[-1] > errors(constant)[-1]
