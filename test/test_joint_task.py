@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from finite_differences import numeric_feedforward, numeric_jacobian
 
 from kinematic_control.joint_reference import JointReference
 from kinematic_control.pose_reference import PoseReference
@@ -12,13 +13,6 @@ from kinematic_controller.control_functions import LinearControl
 from kinematic_controller.control_law import KinematicControlLaw
 from kinematic_controller.tasks import JointTask
 from task_publishers.trajectories import JointTrajectory
-
-STEP = 1e-6
-
-
-def task_value(task, kinematics, q, reference):
-    kinematics.update(q)
-    return task.evaluate(kinematics, reference).value
 
 
 @pytest.mark.parametrize("robot_name", ["kuka_kr5", "two_link_planar"])
@@ -34,23 +28,11 @@ def test_joint_task_jacobian_and_feedforward_equal_finite_differences(robot_name
         kinematics.update(q)
         evaluation = task.evaluate(kinematics, reference)
         np.testing.assert_array_equal(evaluation.value, q - reference.positions)
-        numeric_jacobian = np.column_stack(
-            [
-                (
-                    task_value(task, kinematics, q + STEP * e, reference)
-                    - task_value(task, kinematics, q - STEP * e, reference)
-                )
-                / (2 * STEP)
-                for e in np.eye(robot.nq)
-            ]
-        )
-        numeric_feedforward = (
-            task_value(task, kinematics, q, trajectory.sample(t + STEP))
-            - task_value(task, kinematics, q, trajectory.sample(t - STEP))
-        ) / (2 * STEP)
-        np.testing.assert_allclose(evaluation.jacobian, numeric_jacobian, atol=1e-9)
+        numeric = numeric_jacobian(task, kinematics, q, reference)
+        numeric_rate = numeric_feedforward(task, kinematics, q, trajectory.sample, t)
+        np.testing.assert_allclose(evaluation.jacobian, numeric, atol=1e-9)
         np.testing.assert_array_equal(evaluation.jacobian, np.eye(robot.nq))
-        np.testing.assert_allclose(evaluation.feedforward, numeric_feedforward, atol=1e-7)
+        np.testing.assert_allclose(evaluation.feedforward, numeric_rate, atol=1e-7)
 
 
 def test_control_law_on_the_joint_task_tracks_the_trajectory():

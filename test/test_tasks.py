@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from finite_differences import numeric_feedforward, numeric_jacobian
 
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
 from kinematic_controller.configuration import make_task
 from kinematic_controller.tasks import PoseTask
 from task_publishers.trajectories import Circle
-
-STEP = 1e-6
 
 
 class MovingPose:
@@ -30,11 +29,6 @@ class MovingPose:
             linear_velocity=self.v + self.a * t,
             angular_velocity=self.w,
         )
-
-
-def task_value(task, kinematics, q, reference):
-    kinematics.update(q)
-    return task.evaluate(kinematics, reference).value
 
 
 TASK_CHOICES = [
@@ -61,22 +55,10 @@ def test_pose_task_jacobian_and_feedforward_equal_finite_differences(robot_name,
         kinematics.update(q)
         evaluation = task.evaluate(kinematics, trajectory.sample(t))
         assert evaluation.value.shape == (task.dimension,)
-        numeric_jacobian = np.column_stack(
-            [
-                (
-                    task_value(task, kinematics, q + STEP * e, trajectory.sample(t))
-                    - task_value(task, kinematics, q - STEP * e, trajectory.sample(t))
-                )
-                / (2 * STEP)
-                for e in np.eye(robot.nq)
-            ]
-        )
-        numeric_feedforward = (
-            task_value(task, kinematics, q, trajectory.sample(t + STEP))
-            - task_value(task, kinematics, q, trajectory.sample(t - STEP))
-        ) / (2 * STEP)
-        np.testing.assert_allclose(evaluation.jacobian, numeric_jacobian, atol=1e-7)
-        np.testing.assert_allclose(evaluation.feedforward, numeric_feedforward, atol=1e-7)
+        numeric = numeric_jacobian(task, kinematics, q, trajectory.sample(t))
+        numeric_rate = numeric_feedforward(task, kinematics, q, trajectory.sample, t)
+        np.testing.assert_allclose(evaluation.jacobian, numeric, atol=1e-7)
+        np.testing.assert_allclose(evaluation.feedforward, numeric_rate, atol=1e-7)
 
 
 def test_example_2_feedforward_from_the_circle_equals_finite_differences():
@@ -88,10 +70,7 @@ def test_example_2_feedforward_from_the_circle_equals_finite_differences():
     for t in np.linspace(0.0, 4.0, 9):
         kinematics.update(q)
         feedforward = task.evaluate(kinematics, circle.sample(t)).feedforward
-        numeric = (
-            task_value(task, kinematics, q, circle.sample(t + STEP))
-            - task_value(task, kinematics, q, circle.sample(t - STEP))
-        ) / (2 * STEP)
+        numeric = numeric_feedforward(task, kinematics, q, circle.sample, t)
         np.testing.assert_allclose(feedforward, numeric, atol=1e-8)
         np.testing.assert_allclose(feedforward[:3], -circle.sample(t).linear_velocity)
 

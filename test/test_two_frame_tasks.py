@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from finite_differences import numeric_feedforward, numeric_jacobian
 
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel, UnknownFrame
 from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask
-
-STEP = 1e-6
 
 #: (robot, frame_a, frame_b): both hands of the two arms, and two frames on one KR5 chain,
 #: where the Jacobians share columns.
@@ -49,11 +48,6 @@ def make_tasks(robot: RobotModel, frame_a: str, frame_b: str, rng: np.random.Gen
     }
 
 
-def task_value(task, kinematics, q, reference):
-    kinematics.update(q)
-    return task.evaluate(kinematics, reference).value
-
-
 @pytest.mark.parametrize(("robot_name", "frame_a", "frame_b"), FRAME_PAIRS)
 @pytest.mark.parametrize("which", ["relative", "midpoint", "stacked", "stacked_with_pose"])
 def test_jacobian_and_feedforward_equal_finite_differences(robot_name, frame_a, frame_b, which):
@@ -69,22 +63,10 @@ def test_jacobian_and_feedforward_equal_finite_differences(robot_name, frame_a, 
         evaluation = task.evaluate(kinematics, trajectory.sample(t))
         assert evaluation.value.shape == evaluation.feedforward.shape == (task.dimension,)
         assert evaluation.jacobian.shape == (task.dimension, robot.nq)
-        numeric_jacobian = np.column_stack(
-            [
-                (
-                    task_value(task, kinematics, q + STEP * e, trajectory.sample(t))
-                    - task_value(task, kinematics, q - STEP * e, trajectory.sample(t))
-                )
-                / (2 * STEP)
-                for e in np.eye(robot.nq)
-            ]
-        )
-        numeric_feedforward = (
-            task_value(task, kinematics, q, trajectory.sample(t + STEP))
-            - task_value(task, kinematics, q, trajectory.sample(t - STEP))
-        ) / (2 * STEP)
-        np.testing.assert_allclose(evaluation.jacobian, numeric_jacobian, atol=1e-7)
-        np.testing.assert_allclose(evaluation.feedforward, numeric_feedforward, atol=1e-7)
+        numeric = numeric_jacobian(task, kinematics, q, trajectory.sample(t))
+        numeric_rate = numeric_feedforward(task, kinematics, q, trajectory.sample, t)
+        np.testing.assert_allclose(evaluation.jacobian, numeric, atol=1e-7)
+        np.testing.assert_allclose(evaluation.feedforward, numeric_rate, atol=1e-7)
 
 
 @pytest.mark.parametrize(("robot_name", "frame_a", "frame_b"), FRAME_PAIRS)
