@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -24,6 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from kinematic_control.joint_order import JointOrder
+from kinematic_control.manipulability import frame_manipulability
 from kinematic_control.messages import (
     MessageRejected,
     float_array,
@@ -54,12 +56,16 @@ from kinematic_controller.configuration import (
     make_task,
     stack_control_function,
 )
+from kinematic_controller.control_functions import ControlFunction
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
 from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
 from kinematic_controller.joint_control import ComputedTorqueControl
 from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput, limit_velocity
+from kinematic_controller.priorities import JointCentring, LimitDistance, Manipulability, PrioritizedControlLaw
 from kinematic_controller.reference_buffer import ReferenceBuffer
+from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
 from kinematic_controller.supervision import Sphere, Supervisor
+from kinematic_controller.tasks import Task
 from robot_sim.dynamics import RigidBodyDynamics
 
 PARAMETERS = ROBOT_PARAMETERS + (
@@ -109,6 +115,29 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("effort_kp", 400.0, "Effort output: Kp [1/s^2] of computed torque.", minimum=1e-9, maximum=1e9),
     ParameterSpec("effort_kd", 40.0, "Effort output: Kd [1/s] of computed torque.", minimum=0.0, maximum=1e9),
     ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.", minimum=0.0, maximum=1e6),
+    ParameterSpec(
+        "singularity_robust",
+        False,
+        "Damping that grows as the smallest singular value of J_r falls below damping_threshold "
+        "(eps = damping + damping_max (1 - (sigma_min / threshold)^2)).",
+    ),
+    ParameterSpec("damping_threshold", 0.05, "sigma_min below which the damping grows.", minimum=1e-9, maximum=1e3),
+    ParameterSpec("damping_max", 0.05, "The damping added at sigma_min = 0.", minimum=0.0, maximum=1e3),
+    ParameterSpec(
+        "secondary_objective",
+        "none",
+        "A motion in the null space of the task: none, joint_centring, limit_distance or manipulability.",
+        choices=("none", "joint_centring", "limit_distance", "manipulability"),
+    ),
+    ParameterSpec("secondary_gain", 0.5, "Gain of the secondary objective.", minimum=1e-9, maximum=1e6),
+    ParameterSpec(
+        "manipulability_rate",
+        10.0,
+        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity ellipsoid's semi-axes of J_v.",
+        minimum=0.1,
+        maximum=1000.0,
+        read_only=True,
+    ),
     ParameterSpec(
         "failure_detection",
         False,
@@ -165,6 +194,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.pending_state: tuple[int, np.ndarray, np.ndarray | None] | None = None
         self.velocity_scale = 1.0
         self.supervision_reason = ""
+        self.last_manipulability: float | None = None
         self.last_answered_ns: int | None = None
         self.last_task_value: np.ndarray | None = None
         self.cycles = 0
@@ -177,6 +207,10 @@ class KinematicControllerNode(ConfiguredNode):
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
+        self.manipulability_publisher = self.create_publisher(Float64MultiArray, "manipulability", 10)
+        self.create_timer(
+            1.0 / self.parameter_values["manipulability_rate"], self.publish_manipulability, clock=rclpy.clock.Clock()
+        )
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"{self.law!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
 
@@ -255,7 +289,25 @@ class KinematicControllerNode(ConfiguredNode):
             control_function = make_control_function(
                 values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
             )
-        return KinematicControlLaw(task, control_function, values["damping"])
+        return self._law_kind(values, task, control_function)
+
+    def _law_kind(self, values: dict[str, Any], task: Task, control_function: ControlFunction) -> KinematicControlLaw:
+        """The plain law, the singularity-robust one, or one with a null-space objective."""
+        objective = values["secondary_objective"]
+        if values["singularity_robust"] and objective != "none":
+            raise ValueError("singularity_robust and a secondary_objective cannot be combined yet; choose one")
+        if values["singularity_robust"]:
+            rule = AdaptiveDamping(values["damping"], values["damping_threshold"], values["damping_max"])
+            return AdaptiveDampingLaw(task, control_function, rule)
+        if objective == "none":
+            return KinematicControlLaw(task, control_function, values["damping"])
+        gain = values["secondary_gain"]
+        objectives = {
+            "joint_centring": lambda: JointCentring(self.robot, gain),
+            "limit_distance": lambda: LimitDistance(self.robot, gain),
+            "manipulability": lambda: Manipulability(self.robot, self.end_effector_frame, gain),
+        }
+        return PrioritizedControlLaw(task, control_function, [objectives[objective]()], values["damping"])
 
     def _recovery(self, values: dict[str, Any], law: KinematicControlLaw | None) -> RecoveringLaw | None:
         if not values["failure_detection"] or law is None:
@@ -399,6 +451,16 @@ class KinematicControllerNode(ConfiguredNode):
         self.last_task_value = step.task_value
         self.cycles += 1
 
+    def publish_manipulability(self) -> None:
+        """[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v at the last state, for monitoring."""
+        if self.start_positions is None or self.robot.nq < 3:  # w of J_v needs 3 <= n joints
+            return
+        frame = self.robot.frame_id(self.end_effector_frame)
+        manipulability = frame_manipulability(self.kinematics, frame)
+        self.last_manipulability = manipulability.measure
+        values = np.concatenate(([manipulability.measure], manipulability.ellipsoid.semi_axes))
+        self.manipulability_publisher.publish(float_array(values, "yoshikawa,sigma_1,sigma_2,sigma_3"))
+
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {
             "law": repr(self.law) if self.law else "waiting for the first state (a task's offset)",
@@ -416,6 +478,13 @@ class KinematicControllerNode(ConfiguredNode):
             return WARN, f"waiting for {waiting}", values
         largest = float(np.max(np.abs(self.last_task_value)))
         values["max_abs_task_error"] = f"{largest:.6g}"
+        if self.last_manipulability is not None:
+            values["manipulability"] = f"{self.last_manipulability:.6g}"
+        singular = getattr(self.law, "last", None)
+        if isinstance(self.law, AdaptiveDampingLaw) and singular is not None:
+            values["sigma_min"], values["damping_used"] = f"{singular.sigma_min:.6g}", f"{singular.damping:.6g}"
+            if singular.sigma_min < self.parameter_values["damping_threshold"]:
+                return WARN, f"near a singularity: sigma_min {singular.sigma_min:.3g}, damping raised", values
         if self.recovery is not None:
             values["failure_detection"] = (
                 f"{self.recovery.state}, {self.recovery.stall_count} stalls, {self.recovery.recovery_count} recoveries"
