@@ -30,6 +30,7 @@ setup(
             "circle_publisher = task_publishers.circle:main",
             "lemniscate_publisher = task_publishers.lemniscate:main",
             "waypoints_publisher = task_publishers.waypoints:main",
+            "joint_trajectory_publisher = task_publishers.joint_trajectory:main",
             "bag_record = kinematic_control.bag_record:main",
             "plot_run = kinematic_control.plot_run:main",
         ],

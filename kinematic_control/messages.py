@@ -12,8 +12,14 @@ import pinocchio as pin
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Twist, Vector3
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from trajectory_msgs.msg import (
+    JointTrajectory,
+    JointTrajectoryPoint,
+    MultiDOFJointTrajectory,
+    MultiDOFJointTrajectoryPoint,
+)
 
+from kinematic_control.joint_reference import JointReference
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.time import nanoseconds
 
@@ -154,3 +160,50 @@ def pose_stamped(reference: PoseReference, stamp_ns: int, frame_id: str) -> Pose
     message.pose.position.x, message.pose.position.y, message.pose.position.z = (float(v) for v in position)
     message.pose.orientation = quaternion_from_rotation(reference.rotation)
     return message
+
+
+def joint_reference_message(reference: JointReference, stamp_ns: int, joint_names: list[str]) -> JointTrajectory:
+    """The `joint_reference` topic's message (trajectory_msgs/JointTrajectory, one point) for one sample."""
+    message = JointTrajectory(
+        joint_names=list(joint_names),
+        points=[
+            JointTrajectoryPoint(
+                positions=reference.positions.tolist(),
+                velocities=reference.velocities.tolist(),
+                accelerations=reference.accelerations.tolist(),
+            )
+        ],
+    )
+    message.header.stamp = time_msg(stamp_ns)
+    return message
+
+
+def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) -> list[tuple[int, JointReference]]:
+    """(time [ns], sample in the order `joint_names`) of every point: header.stamp + time_from_start.
+
+    The message may name the joints in any order and carry others; missing velocities or
+    accelerations are zero.
+    """
+    if not message.points:
+        raise MessageRejected("the joint reference has no points")
+    index = {name: i for i, name in enumerate(message.joint_names)}
+    missing = [name for name in joint_names if name not in index]
+    if missing:
+        raise MessageRejected(f"the joint reference lacks joints {missing}")
+    order = [index[name] for name in joint_names]
+    stamp = time_ns(message.header.stamp)
+    samples = []
+    for number, point in enumerate(message.points):
+        vectors = []
+        for field in ("positions", "velocities", "accelerations"):
+            values = getattr(point, field)
+            if len(values) == 0 and field != "positions":
+                vectors.append(np.zeros(len(joint_names)))
+                continue
+            if len(values) != len(message.joint_names):
+                raise MessageRejected(
+                    f"joint reference point {number} has {len(values)} {field} for {len(index)} joints"
+                )
+            vectors.append(_finite(np.asarray(values, dtype=float)[order], f"joint reference point {number}'s {field}"))
+        samples.append((stamp + time_ns(point.time_from_start), JointReference(*vectors)))
+    return samples

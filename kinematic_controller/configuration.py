@@ -15,9 +15,9 @@ from kinematic_controller.control_functions import (
     PowerControl,
     SaturatedLinearControl,
 )
-from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
+from kinematic_controller.tasks import JointTask, MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
 
-TASKS = ("pose", "position", "position_and_axis", "partial_pose")
+TASKS = ("pose", "position", "position_and_axis", "partial_pose", "joint")
 CONTROL_FUNCTIONS = ("linear", "saturated", "arctan", "power")
 
 
@@ -31,7 +31,8 @@ def make_task(
 ) -> Task:
     """pose: the full pose (g = 6); position: s_e - s_d (g = 3); position_and_axis: the
     position and 1 - a_d^T a_e for the axis `aligned_axis` of the frame (g = 4, Example 2);
-    partial_pose: the `position_components` of s_e - s_d and the axis terms of `aligned_axes`."""
+    partial_pose: the `position_components` of s_e - s_d and the axis terms of `aligned_axes`;
+    joint: q - q_d(t) (g = n), followed from a joint reference."""
     if task == "pose":
         return PoseTask(robot, frame)
     if task == "position":
@@ -42,6 +43,8 @@ def make_task(
         return PoseTask(robot, frame, aligned_axes=aligned_axis)
     if task == "partial_pose":
         return PoseTask(robot, frame, position_components, aligned_axes)
+    if task == "joint":
+        return JointTask(robot)
     raise ValueError(f"task must be one of {', '.join(TASKS)}, got '{task}'")
 
 
@@ -67,8 +70,9 @@ def make_control_function(
     raise ValueError(f"control_function must be one of {', '.join(CONTROL_FUNCTIONS)}, got '{name}'")
 
 
-#: The kinds of task a stack entry can be (`<name>.type`).
-TASK_TYPES = (*TASKS, "relative_position", "midpoint")
+#: The kinds of task a stack entry can be (`<name>.type`); not the joint task, as the entries
+#: of a stack share one pose reference.
+TASK_TYPES = (*(task for task in TASKS if task != "joint"), "relative_position", "midpoint")
 TWO_FRAME_TYPES = ("relative_position", "midpoint")
 
 

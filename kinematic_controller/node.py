@@ -22,13 +22,14 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import MultiDOFJointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from kinematic_control.joint_order import JointOrder
 from kinematic_control.manipulability import frame_manipulability
 from kinematic_control.messages import (
     MessageRejected,
     float_array,
+    joint_reference_samples,
     pose_reference,
     reference_samples,
     time_ns,
@@ -177,7 +178,7 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ),
 )
 
-TARGET_POSE, REFERENCE = "target_pose", "reference"
+TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 
 
 class KinematicControllerNode(ConfiguredNode):
@@ -198,7 +199,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.last_answered_ns: int | None = None
         self.last_task_value: np.ndarray | None = None
         self.cycles = 0
-        self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0}
+        self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
         self.last_rejection = ""
         self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output.interface}_commands", 10)
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
@@ -206,6 +207,7 @@ class KinematicControllerNode(ConfiguredNode):
         # in lockstep every state is one step and is answered once.
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
+        self.create_subscription(JointTrajectory, "joint_reference", self.on_joint_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
         self.manipulability_publisher = self.create_publisher(Float64MultiArray, "manipulability", 10)
         self.create_timer(
@@ -373,8 +375,33 @@ class KinematicControllerNode(ConfiguredNode):
         self.pending_state = (stamp, q, qd)
         self.try_compute()
 
+    def _take_samples(self, source: str, samples: list[tuple[int, object]]) -> None:
+        if self.source != source:
+            self.references.clear()  # a pose stream's samples do not serve the joint task, nor back
+        for time, sample in samples:
+            self.references.add(time, sample)
+        self.source = source
+        self.try_compute()
+
+    @property
+    def joint_space(self) -> bool:
+        """True when the task is the joint task, which follows `joint_reference`."""
+        return self.parameter_values["task"] == "joint" and not self.stack_settings
+
+    def on_joint_reference(self, message: JointTrajectory) -> None:
+        try:
+            if not self.joint_space:
+                raise MessageRejected("this controller's task is not the joint task (task:=joint)")
+            samples = joint_reference_samples(message, self.robot.joint_names)
+        except MessageRejected as error:
+            self._refuse(JOINT_REFERENCE, str(error))
+            return
+        self._take_samples(JOINT_REFERENCE, samples)
+
     def on_reference(self, message: MultiDOFJointTrajectory) -> None:
         try:
+            if self.joint_space:
+                raise MessageRejected("the joint task follows joint_reference, not a pose reference")
             if message.joint_names and list(message.joint_names) != [self.end_effector_frame]:
                 raise MessageRejected(
                     f"it is for frame(s) {list(message.joint_names)}, this controller drives "
@@ -386,13 +413,12 @@ class KinematicControllerNode(ConfiguredNode):
         except MessageRejected as error:
             self._refuse(REFERENCE, str(error))
             return
-        for time, sample in samples:
-            self.references.add(time, sample)
-        self.source = REFERENCE
-        self.try_compute()
+        self._take_samples(REFERENCE, samples)
 
     def on_target_pose(self, message: PoseStamped) -> None:
         try:
+            if self.joint_space:
+                raise MessageRejected("the joint task follows joint_reference, not a target pose")
             if message.header.frame_id not in ("", self.base_frame):
                 raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
             self.constant_target = pose_reference(message.pose)
@@ -406,7 +432,7 @@ class KinematicControllerNode(ConfiguredNode):
     def reference_for(self, stamp: int) -> PoseReference | None:
         if self.source == TARGET_POSE:
             return self.constant_target
-        if self.source == REFERENCE:
+        if self.source in (REFERENCE, JOINT_REFERENCE):
             return self.references.exact(stamp) if self.exact_sync else self.references.latest_at(stamp)
         return None
 
@@ -424,13 +450,12 @@ class KinematicControllerNode(ConfiguredNode):
             self.recovery = self._recovery(self.parameter_values, self.law)
             self.get_logger().info(f"{self.law!r}")
         self.kinematics.update(q)
-        if self.recovery is None:
-            step = self.law.compute(self.kinematics, reference)
-        else:
-            state = self.recovery.state
-            step = self.recovery.compute(self.kinematics, reference, seconds(stamp))
-            if self.recovery.state != state:
-                self.get_logger().warning(f"task error {self.recovery.state} (was {state})")
+        try:
+            step = self._compute(reference, stamp)
+        except (ValueError, np.linalg.LinAlgError) as error:  # never die of an input
+            self.pending_state = None
+            self._refuse("joint_states", f"no command for this state: {error}")
+            return
         u = step.command
         if self.parameter_values["limit_velocity"]:
             u, self.velocity_scale = limit_velocity(u, self.robot.velocity_limit)
@@ -461,6 +486,15 @@ class KinematicControllerNode(ConfiguredNode):
         values = np.concatenate(([manipulability.measure], manipulability.ellipsoid.semi_axes))
         self.manipulability_publisher.publish(float_array(values, "yoshikawa,sigma_1,sigma_2,sigma_3"))
 
+    def _compute(self, reference: object, stamp: int):
+        if self.recovery is None:
+            return self.law.compute(self.kinematics, reference)
+        state = self.recovery.state
+        step = self.recovery.compute(self.kinematics, reference, seconds(stamp))
+        if self.recovery.state != state:
+            self.get_logger().warning(f"task error {self.recovery.state} (was {state})")
+        return step
+
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {
             "law": repr(self.law) if self.law else "waiting for the first state (a task's offset)",
@@ -471,6 +505,7 @@ class KinematicControllerNode(ConfiguredNode):
             "rejected_joint_states": self.rejected["joint_states"],
             "rejected_references": self.rejected[REFERENCE],
             "rejected_target_poses": self.rejected[TARGET_POSE],
+            "rejected_joint_references": self.rejected[JOINT_REFERENCE],
             "last_rejection": self.last_rejection,
         }
         if self.last_task_value is None:

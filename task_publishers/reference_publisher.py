@@ -16,6 +16,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from kinematic_control.messages import reference_message, time_ns
 from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
+from kinematic_control.pose_reference import PoseReference
 from kinematic_control.time import seconds
 from task_publishers.trajectories import Trajectory
 
@@ -52,12 +53,16 @@ def vector(values: list[float], name: str, size: int = 3) -> np.ndarray:
 
 
 class ReferencePublisherNode(ConfiguredNode):
-    """Subclasses set `self.trajectory` in `configure` (or later, then call `publish_pending`)."""
+    """Subclasses set `self.trajectory` in `configure` (or later, then call `publish_pending`);
+    a joint-space stream also overrides `topic`, `message_type` and `message`."""
+
+    topic = "reference"
+    message_type = MultiDOFJointTrajectory
 
     def __init__(self, name: str, specs: tuple[ParameterSpec, ...], **kwargs: Any) -> None:
         self.trajectory: Trajectory | None = None
         super().__init__(name, COMMON_PARAMETERS + specs, **kwargs)
-        self.publisher = self.create_publisher(MultiDOFJointTrajectory, "reference", 10)
+        self.publisher = self.create_publisher(self.message_type, self.topic, 10)
         self.origin_ns: int | None = None
         self.pending_ns: int | None = None
         self.published = 0
@@ -80,9 +85,12 @@ class ReferencePublisherNode(ConfiguredNode):
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
         sample = self.trajectory.sample(seconds(stamp_ns - self.origin_ns))
-        values = self.parameter_values
-        self.publisher.publish(reference_message(sample, stamp_ns, values["frame_id"], values["end_effector_frame"]))
+        self.publisher.publish(self.message(sample, stamp_ns))
         self.published += 1
+
+    def message(self, sample: PoseReference, stamp_ns: int) -> MultiDOFJointTrajectory:
+        values = self.parameter_values
+        return reference_message(sample, stamp_ns, values["frame_id"], values["end_effector_frame"])
 
     def publish_pending(self) -> None:
         """Publish the sample a tick asked for before the trajectory was known."""

@@ -16,6 +16,7 @@ from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
+from task_publishers.joint_trajectory import JointTrajectoryPublisherNode
 from task_publishers.lemniscate import LemniscatePublisherNode
 from task_publishers.waypoints import WaypointsPublisherNode
 
@@ -27,6 +28,7 @@ NODES = {
     "circle_publisher": CirclePublisherNode,
     "lemniscate_publisher": LemniscatePublisherNode,
     "waypoints_publisher": WaypointsPublisherNode,
+    "joint_trajectory_publisher": JointTrajectoryPublisherNode,
 }
 
 

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from kinematic_control.messages import reference_message
+from kinematic_control.pose_reference import PoseReference
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from task_publishers.joint_trajectory import JointTrajectoryPublisherNode
 from task_publishers.lemniscate import LemniscatePublisherNode
 from task_publishers.waypoints import WaypointsPublisherNode
 
@@ -27,3 +31,24 @@ def test_the_kr5_reaches_the_last_waypoint_and_holds_it(graph):
     waypoints = {"times": [0.0, 1.5, 3.0], "positions": [0.0, 0.56, 0.79, 0.2, 0.6, 0.6, -0.2, 0.6, 0.5]}
     control = run(graph, WaypointsPublisherNode, waypoints, 500, task="position")
     assert np.max(np.abs(control.last_task_value)) < 1e-3, control.last_task_value
+
+
+def test_the_joint_task_follows_a_joint_trajectory_to_its_last_configuration(graph):
+    last = [0.8, -1.4, 0.2, -0.3, 0.6, -0.2]
+    trajectory = {"times": [0.0, 1.5], "positions": [1.57, -1.57, 0.0, 0.0, 0.0, 0.0, *last]}
+    sim = graph.add(RobotSimNode, mode="lockstep")
+    control = graph.add(KinematicControllerNode, use_sim_time=True, task="joint")
+    graph.add(JointTrajectoryPublisherNode, use_sim_time=True, **trajectory)
+    graph.spin_until(lambda: sim.sim.steps >= 500, 60, "500 lockstep steps")
+    np.testing.assert_allclose(sim.sim.q, last, atol=1e-3)
+    assert control.source == "joint_reference" and control.law.task.dimension == 6
+
+
+def test_a_pose_stream_is_refused_by_the_joint_task_and_the_node_lives_on(graph):
+    control = graph.add(KinematicControllerNode, task="joint")
+    probe = graph.node("probe")
+    publisher = probe.create_publisher(MultiDOFJointTrajectory, "reference", 10)
+    graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10, "the controller")
+    publisher.publish(reference_message(PoseReference(np.zeros(3)), 0, "", ""))
+    graph.spin_until(lambda: control.rejected["reference"] == 1, 5, "the pose stream refused")
+    assert "joint_reference" in control.last_rejection

@@ -1,0 +1,57 @@
+"""joint_trajectory_publisher: joint configurations at given times joined by minimum-jerk segments.
+
+Publishes `joint_reference` (trajectory_msgs/JointTrajectory, one point: q_d, dq_d/dt,
+d2q_d/dt2, stamped on the clock in use) for the controller's joint task (task:=joint).
+`times` [s] are strictly increasing, `positions` holds n values per waypoint in the robot's
+joint order; the last configuration is held after the end.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from trajectory_msgs.msg import JointTrajectory
+
+from kinematic_control.joint_reference import JointReference
+from kinematic_control.messages import joint_reference_message
+from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
+from task_publishers.reference_publisher import ReferencePublisherNode, vectors
+from task_publishers.trajectories import JointTrajectory as JointTrajectoryCurve
+
+PARAMETERS = (
+    *ROBOT_PARAMETERS,
+    ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing."),
+    ParameterSpec("positions", [], "q_k [rad or m], n per waypoint, in the robot's joint order."),
+)
+
+
+class JointTrajectoryPublisherNode(ReferencePublisherNode):
+    """The same timing as the pose streams; only the message differs."""
+
+    topic = "joint_reference"
+    message_type = JointTrajectory
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("joint_trajectory_publisher", PARAMETERS, **kwargs)
+
+    def configure(self, values: dict[str, Any]) -> None:
+        if not hasattr(self, "robot"):
+            self.robot = load_robot(values)
+        configurations = vectors(values["positions"], "positions", self.robot.nq)
+        if len(configurations) != len(values["times"]):
+            raise ValueError(
+                f"times and positions must give the same number of waypoints, got {len(values['times'])} and "
+                f"{len(configurations)} (positions holds {self.robot.nq} values per waypoint)"
+            )
+        self.trajectory = JointTrajectoryCurve(list(zip(values["times"], configurations, strict=True)))
+
+    def message(self, sample: JointReference, stamp_ns: int) -> JointTrajectory:
+        return joint_reference_message(sample, stamp_ns, self.robot.joint_names)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(JointTrajectoryPublisherNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
