@@ -45,29 +45,18 @@ from kinematic_control.node_support import (
     run_node,
 )
 from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModelError
+from kinematic_control.robot_model import Kinematics
 from kinematic_control.time import seconds
+from kinematic_controller.assembly import build_law, build_output, build_recovery, build_supervisor, task_settings
 from kinematic_controller.configuration import (
     CONTROL_FUNCTIONS,
     TASK_TYPES,
     TASKS,
-    TaskSettings,
-    make_control_function,
-    make_stacked_task,
-    make_task,
-    stack_control_function,
 )
-from kinematic_controller.control_functions import ControlFunction
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
-from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
-from kinematic_controller.joint_control import ComputedTorqueControl
-from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput, limit_velocity
-from kinematic_controller.priorities import JointCentring, LimitDistance, Manipulability, PrioritizedControlLaw
+from kinematic_controller.outputs import limit_velocity
 from kinematic_controller.reference_buffer import ReferenceBuffer
-from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
-from kinematic_controller.supervision import Sphere, Supervisor
-from kinematic_controller.tasks import Task
-from robot_sim.dynamics import RigidBodyDynamics
+from kinematic_controller.singularity import AdaptiveDampingLaw
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
@@ -244,113 +233,12 @@ class KinematicControllerNode(ConfiguredNode):
         if not hasattr(self, "robot"):
             self.robot = load_robot(values)
         self.base_frame = self.robot.base_frame
-        self.stack_settings = [
-            TaskSettings(
-                name,
-                values[f"{name}.type"],
-                tuple(values[f"{name}.frames"]),
-                values[f"{name}.aligned_axis"],
-                values[f"{name}.position_components"],
-                values[f"{name}.aligned_axes"],
-                tuple(values[f"{name}.offset"]),
-                values[f"{name}.gain"],
-                values[f"{name}.saturation"],
-                values[f"{name}.tolerance"],
-            )
-            for name in values["tasks"]
-        ]
+        self.stack_settings = task_settings(values)
         self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
-        self.law = self._law(values, self.start_positions)
-        self.recovery = self._recovery(values, self.law)
-        self.supervisor = self._supervisor(values)
-        self.output = self._output(values)
-
-    def _law(self, values: dict[str, Any], start: np.ndarray | None) -> KinematicControlLaw | None:
-        """The law the parameters describe; None while a task waits for the first state."""
-        shape = (values["sharpness"], values["exponent"])
-        if self.stack_settings:
-            if start is None and any(entry.needs_start for entry in self.stack_settings):
-                ready = [entry for entry in self.stack_settings if not entry.needs_start]
-                if ready:
-                    make_stacked_task(self.robot, ready, None)  # refuse bad settings now, not at the first state
-                return None
-            task = make_stacked_task(self.robot, self.stack_settings, start)
-            control_function = stack_control_function(values["control_function"], task, self.stack_settings, *shape)
-        else:
-            try:
-                task = make_task(
-                    self.robot,
-                    values["task"],
-                    self.end_effector_frame,
-                    values["aligned_axis"],
-                    values["position_components"],
-                    values["aligned_axes"],
-                )
-            except RobotModelError as error:
-                raise ValueError(str(error)) from error
-            control_function = make_control_function(
-                values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
-            )
-        return self._law_kind(values, task, control_function)
-
-    def _law_kind(self, values: dict[str, Any], task: Task, control_function: ControlFunction) -> KinematicControlLaw:
-        """The plain law, the singularity-robust one, or one with a null-space objective."""
-        objective = values["secondary_objective"]
-        if values["singularity_robust"] and objective != "none":
-            raise ValueError("singularity_robust and a secondary_objective cannot be combined yet; choose one")
-        if values["singularity_robust"]:
-            rule = AdaptiveDamping(values["damping"], values["damping_threshold"], values["damping_max"])
-            return AdaptiveDampingLaw(task, control_function, rule)
-        if objective == "none":
-            return KinematicControlLaw(task, control_function, values["damping"])
-        gain = values["secondary_gain"]
-        objectives = {
-            "joint_centring": lambda: JointCentring(self.robot, gain),
-            "limit_distance": lambda: LimitDistance(self.robot, gain),
-            "manipulability": lambda: Manipulability(self.robot, self.end_effector_frame, gain),
-        }
-        return PrioritizedControlLaw(task, control_function, [objectives[objective]()], values["damping"])
-
-    def _recovery(self, values: dict[str, Any], law: KinematicControlLaw | None) -> RecoveringLaw | None:
-        if not values["failure_detection"] or law is None:
-            return None
-        detector = StallDetector(values["stall_window"], values["stall_min_decrease"], values["convergence_tolerance"])
-        return RecoveringLaw(law, detector, values["recovery_duration"], values["recovery_amplitude"], seed=0)
-
-    def _supervisor(self, values: dict[str, Any]) -> Supervisor | None:
-        if not values["supervise"]:
-            return None
-        numbers = np.asarray(values["obstacles"], dtype=float)
-        if numbers.size % 4:
-            raise ValueError(f"obstacles must be x, y, z, radius per sphere, got {len(numbers)} numbers")
-        spheres = [Sphere(tuple(row[:3]), row[3], f"obstacle_{i + 1}") for i, row in enumerate(numbers.reshape(-1, 4))]
-        frames = values["supervised_frames"] or [self.end_effector_frame]
-        try:
-            return Supervisor(
-                self.robot,
-                values["joint_limit_margin"],
-                spheres,
-                frames,
-                values["safety_distance"],
-                values["command_period"],
-            )
-        except RobotModelError as error:
-            raise ValueError(f"supervised_frames: {error}") from error
-
-    def _output(self, values: dict[str, Any]) -> Output:
-        """The output object; built once (its integral is state), but for live effort gains."""
-        period, interface = values["command_period"], values["output_interface"]
-        current = getattr(self, "output", None)
-        if interface == "velocity":
-            return current or VelocityOutput(period)
-        if interface == "position":
-            return current or PositionOutput(period)
-        dynamics = current.control.dynamics if current else RigidBodyDynamics(self.robot)
-        control = ComputedTorqueControl(dynamics, values["effort_kp"], values["effort_kd"])
-        if current is None:
-            return EffortOutput(period, control)
-        current.control = control
-        return current
+        self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, self.start_positions)
+        self.recovery = build_recovery(values, self.law)
+        self.supervisor = build_supervisor(self.robot, values, self.end_effector_frame)
+        self.output = build_output(self.robot, values, getattr(self, "output", None))
 
     # Inputs ------------------------------------------------------------------------------
     def _refuse(self, topic: str, reason: str) -> None:
@@ -446,8 +334,9 @@ class KinematicControllerNode(ConfiguredNode):
         if self.start_positions is None:
             self.start_positions = q
         if self.law is None:  # a task takes its offset from this first state
-            self.law = self._law(self.parameter_values, q)
-            self.recovery = self._recovery(self.parameter_values, self.law)
+            values = self.parameter_values
+            self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, q)
+            self.recovery = build_recovery(values, self.law)
             self.get_logger().info(f"{self.law!r}")
         self.kinematics.update(q)
         try:
