@@ -309,14 +309,17 @@ class SimulatedRobot:
         self.q, self.velocity, self.effort = q, qd, tau
 
     def _within_limits(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """At a position limit the joint stops (its velocity into the limit is zeroed)."""
+        """At a position limit the joint stops (its velocity into the limit is zeroed); speeds
+        are clamped to the velocity limits. (Checked before clamping: this runs every sub-step.)"""
         lower, upper = self.robot.lower, self.robot.upper
         at_lower, at_upper = q <= lower, q >= upper
-        if np.any(at_lower | at_upper):
-            q = np.clip(q, lower, upper)
+        if at_lower.any() or at_upper.any():
+            q = np.minimum(np.maximum(q, lower), upper)
             qd = np.where((at_lower & (qd < 0)) | (at_upper & (qd > 0)), 0.0, qd)
         limit = self.robot.velocity_limit
-        return q, np.clip(qd, -limit, limit)
+        if (np.abs(qd) > limit).any():
+            qd = np.minimum(np.maximum(qd, -limit), limit)
+        return q, qd
 
     def _hold_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """tau = G(q) + K (q_hold - q) - B qdot: gravity compensation with a stiff, critically
