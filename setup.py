@@ -32,6 +32,7 @@ setup(
             "waypoints_publisher = task_publishers.waypoints:main",
             "joint_trajectory_publisher = task_publishers.joint_trajectory:main",
             "bag_record = kinematic_control.bag_record:main",
+            "bag_play = kinematic_control.bag_play:main",
             "plot_run = kinematic_control.plot_run:main",
         ],
     },
