@@ -34,6 +34,7 @@ setup(
             "bag_record = kinematic_control.bag_record:main",
             "bag_play = kinematic_control.bag_play:main",
             "plot_run = kinematic_control.plot_run:main",
+            "bag_repair = kinematic_control.bag_repair:main",
         ],
     },
 )

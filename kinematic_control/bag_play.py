@@ -32,12 +32,13 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 
 from kinematic_control.bag_record import message_class
+from kinematic_control.bag_repair import BAG_DATA_ERRORS
 from kinematic_control.messages import time_msg
 from kinematic_control.node_support import ConfiguredNode, ParameterSpec
 
@@ -85,18 +86,34 @@ class BagMessage:
     time_ns: int  # the bag's timestamp
 
 
+class BagReadError(ValueError):
+    """A bag rosbags cannot read, in one line, with the way out."""
+
+    def __init__(self, path: str | Path, error: BaseException) -> None:
+        text = " ".join(str(error).split()) or type(error).__name__
+        super().__init__(f"cannot read the bag {path}: {text} (bag_repair <bag> <new bag> recovers what is readable)")
+
+
 def _typestore() -> Any:
     return get_typestore(Stores.ROS2_JAZZY)
 
 
 def bag_messages(path: str | Path, topics: Sequence[str] = (), start_ns: int | None = None) -> Iterator[BagMessage]:
-    """The bag's messages in time order, of `topics` only if given (absolute names), from start_ns on."""
-    with AnyReader([Path(path)], default_typestore=_typestore()) as reader:
-        connections = [c for c in reader.connections if not topics or c.topic in topics]
-        if not connections:
-            return
-        for connection, stamp, data in reader.messages(connections=connections, start=start_ns):
-            yield BagMessage(connection.topic, connection.msgtype, bytes(data), stamp)
+    """The bag's messages in time order, of `topics` only if given (absolute names), from start_ns on.
+
+    Raises BagReadError (one line) for a broken bag, when opening it or where its data breaks.
+    """
+    try:
+        with AnyReader([Path(path)], default_typestore=_typestore()) as reader:
+            connections = [c for c in reader.connections if not topics or c.topic in topics]
+            if not connections:
+                return
+            for connection, stamp, data in reader.messages(connections=connections, start=start_ns):
+                yield BagMessage(connection.topic, connection.msgtype, bytes(data), stamp)
+    except BagReadError:
+        raise
+    except BAG_DATA_ERRORS as error:
+        raise BagReadError(path, error) from error
 
 
 def replay_qos(offered: Sequence[Any]) -> QoSProfile:
@@ -121,8 +138,8 @@ class BagPlayer(ConfiguredNode):
             with AnyReader([self.path], default_typestore=_typestore()) as reader:
                 connections = list(reader.connections)
                 self.start_ns, self.end_ns = reader.start_time, reader.end_time
-        except (AnyReaderError, OSError) as error:
-            raise ValueError(f"cannot read the bag {self.path}: {error}") from error
+        except BAG_DATA_ERRORS as error:
+            raise BagReadError(self.path, error) from error
         wanted = {self.resolve_topic_name(t) for t in values["topics"]}
         self.clock_publisher: Publisher | None = None
         if values["clock"]:
@@ -279,6 +296,7 @@ def main(args: list[str] | None = None) -> int:
         return 2
     executor = EventsExecutor()
     executor.add_node(node)
+    code = 0
     try:
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.1)
@@ -287,6 +305,9 @@ def main(args: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except BagReadError as error:  # the bag breaks part way through
+        print(f"error: {error}", file=sys.stderr)
+        code = 2
     except Exception:
         if rclpy.ok():
             raise
@@ -294,7 +315,7 @@ def main(args: list[str] | None = None) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
 
 
 if __name__ == "__main__":

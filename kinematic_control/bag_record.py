@@ -9,6 +9,17 @@ as `ros2 bag record` does: transient local when every publisher offers it (so a 
 connection carries the Jazzy message definition and the publishers' offered QoS profiles.
 
 `close()` writes the bag's metadata; `main()` calls it when SIGINT or SIGTERM ends the spin.
+
+Losing at most a second to a crash: rosbags' mcap writer keeps messages in memory until its
+chunk reaches 1 MiB and writes the schemas, the channels and metadata.yaml only in `close()`,
+so a `kill -9` (or a crash) used to leave an empty .mcap. The recorder closes the pending
+chunk and flushes the file every `flush_period` wall seconds (sqlite3: commits), so after a
+kill -9 the bag directory holds every message but those of the last flush period, and no
+metadata.yaml and no mcap summary or footer: rosbags cannot open it as it is. Recover it with
+
+    bag_repair <broken bag> <new bag>
+
+which reads every complete record of the .mcap (or the .db3) and writes a clean bag.
 """
 
 from __future__ import annotations
@@ -52,6 +63,14 @@ PARAMETERS = (
         "Wall seconds between looks at the graph for new topics.",
         minimum=0.01,
         maximum=60.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "flush_period",
+        1.0,
+        "Wall seconds between writes of the pending messages to the disk (what a kill -9 can lose at most).",
+        minimum=0.01,
+        maximum=3600.0,
         read_only=True,
     ),
 )
@@ -123,6 +142,7 @@ class BagRecorder(ConfiguredNode):
             raise ValueError(f"cannot create the bag {self.path}: {error}") from error
         self.writer = writer
         self.create_timer(values["discovery_period"], self.discover, clock=rclpy.clock.Clock())
+        self.create_timer(values["flush_period"], self.flush, clock=rclpy.clock.Clock())
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"recording {sorted(self.wanted)} into {self.path} ({values['storage']})")
         self.discover()
@@ -181,6 +201,23 @@ class BagRecorder(ConfiguredNode):
             return
         self.writer.write(self.connections[topic], self.get_clock().now().nanoseconds, data)
         self.counts[topic] += 1
+
+    def flush(self) -> None:
+        """Put every message written so far on the disk (the OS's), readable by bag_repair after a crash.
+
+        mcap: closes rosbags' pending chunk (with its message indexes) once it holds a message
+        and flushes the file; sqlite3: commits. Uses rosbags' storage objects (0.11.9).
+        """
+        storage = getattr(self.writer, "storage", None)
+        if storage is None:
+            return
+        chunk = getattr(storage, "chunk", None)
+        if chunk is not None and hasattr(storage, "close_chunk"):  # mcap
+            if chunk.msgs:
+                storage.close_chunk()
+                storage.bio.flush()
+        elif hasattr(storage, "conn"):  # sqlite3
+            storage.conn.commit()
 
     def matched(self, topic: str) -> bool:
         """Whether `topic` is subscribed to and the subscription has matched a publisher."""

@@ -39,9 +39,10 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag2 import ReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
+
+from kinematic_control.bag_repair import BAG_DATA_ERRORS
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
 JOINT_STATES, DESCRIPTION, REFERENCE, TARGET_POSE = "joint_states", "robot_description", "reference", "target_pose"
@@ -594,8 +595,10 @@ def plot_run(bag_path: str | Path, output_png: str | Path) -> RunSummary:
     """
     try:
         run = read_bag(bag_path)
-    except (AnyReaderError, ReaderError, OSError, ValueError, KeyError) as error:
-        raise PlotRunError(f"cannot read the bag {bag_path}: {error}") from error
+    except BAG_DATA_ERRORS as error:  # a broken bag: cut short, garbage, unknown definitions
+        raise PlotRunError(
+            f"cannot read the bag {bag_path}: {error} (bag_repair <bag> <new bag> recovers what is readable)"
+        ) from error
     summary = summarize(bag_path, run.errors, run.commands, run)
     paths = figure_paths(output_png)
     robot = None
