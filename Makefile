@@ -15,11 +15,14 @@ export PYTHONDONTWRITEBYTECODE := 1
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-test.txt setup.py setup.cfg
+$(STAMP): requirements.txt requirements-test.txt requirements-interfaces.txt setup.py setup.cfg \
+		interfaces/build_tf2_msgs.sh $(wildcard interfaces/tf2_msgs/*.* interfaces/tf2_msgs/msg/*)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip==26.3
 	$(PY) -m pip install --quiet -r requirements-test.txt
 	$(PY) -m pip install --quiet --no-deps --editable .
+	# tf2_msgs/msg/TFMessage, built with the rosidl generators (skipped where tf2_msgs exists).
+	interfaces/build_tf2_msgs.sh $(PY)
 	touch $(STAMP)
 
 demo: $(STAMP)
