@@ -24,13 +24,13 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from kinematic_control.messages import MessageRejected, pose_reference, time_msg
+from kinematic_control.messages import MessageRejected, pose_reference, quaternion_from_rotation, time_msg
 from kinematic_control.node_support import (
     OK,
     ROBOT_PARAMETERS,
@@ -41,10 +41,12 @@ from kinematic_control.node_support import (
     load_robot,
     run_node,
 )
+from kinematic_control.robot_model import Kinematics
 from robot_sim.drives import CascadedDrives, DriveGains
 from robot_sim.dynamics import RigidBodyDynamics
 from robot_sim.inverse_kinematics import InverseKinematics
 from robot_sim.simulator import CommandRejected, Interface, SimulatedRobot
+from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 
 PARAMETERS = (
     *ROBOT_PARAMETERS,
@@ -95,6 +97,12 @@ PARAMETERS = (
     ),
     ParameterSpec("ik_position_only", False, "Pose interface: solve the position alone (planar arms).", read_only=True),
     ParameterSpec(
+        "publish_tf",
+        True,
+        "Publish /tf (moving joints) and /tf_static (fixed joints) as robot_state_publisher.",
+        read_only=True,
+    ),
+    ParameterSpec(
         "lockstep_resend_period",
         0.25,
         "Lockstep: wall seconds between repeats of the state while no command comes.",
@@ -133,6 +141,7 @@ class RobotSimNode(ConfiguredNode):
             self.create_timer(values["lockstep_resend_period"], self.resend_if_idle, clock=rclpy.clock.Clock())
         else:
             self.create_timer(values["dt"], self.realtime_step, clock=rclpy.clock.Clock())
+        self.tf = self._tf_publishers() if values["publish_tf"] else None
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
         self.get_logger().info(
@@ -238,7 +247,42 @@ class RobotSimNode(ConfiguredNode):
         )
         message.header.stamp = stamp
         self.state_publisher.publish(message)
+        if self.tf is not None:
+            self._publish_tf(stamp)
         self.last_publish_wall = time.monotonic()
+
+    # TF ---------------------------------------------------------------------------------
+    def _tf_publishers(self) -> tuple[Any, Any, list[LinkPair]] | None:
+        """/tf and /tf_static publishers, or None where tf2_msgs is not installed."""
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.get_logger().warning("tf2_msgs is not installed here: /tf and /tf_static are off")
+            return None
+        moving, fixed = link_pairs(self.robot)
+        self.tf_kinematics = Kinematics(self.robot)
+        self.tf_kinematics.update(self.sim.q)
+        static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
+        static.publish(TFMessage(transforms=self._transforms(fixed, self.get_clock().now().to_msg())))
+        return self.create_publisher(TFMessage, "/tf", 100), TFMessage, moving
+
+    def _transforms(self, pairs: list[LinkPair], stamp: Any) -> list[TransformStamped]:
+        transforms = []
+        for pair, placement in zip(pairs, relative_placements(self.tf_kinematics, pairs), strict=True):
+            transform = TransformStamped()
+            transform.header.stamp = stamp
+            transform.header.frame_id, transform.child_frame_id = pair.parent, pair.child
+            x, y, z = placement.translation.tolist()
+            transform.transform.translation.x, transform.transform.translation.y = x, y
+            transform.transform.translation.z = z
+            transform.transform.rotation = quaternion_from_rotation(placement.rotation)
+            transforms.append(transform)
+        return transforms
+
+    def _publish_tf(self, stamp: Any) -> None:
+        publisher, message_type, moving = self.tf
+        self.tf_kinematics.update(self.sim.q)
+        publisher.publish(message_type(transforms=self._transforms(moving, stamp)))
 
     @property
     def watchdog_tripped(self) -> bool:

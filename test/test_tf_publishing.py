@@ -1,0 +1,49 @@
+"""robot_sim publishes /tf and /tf_static as robot_state_publisher does, from its own FK."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from std_msgs.msg import Float64MultiArray
+
+from kinematic_control.robot_model import Kinematics, RobotModel
+from robot_sim.node import RobotSimNode
+
+tf2_msgs = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is built during set-up (interfaces/)")
+
+
+def placement(transform) -> pin.SE3:
+    t, r = transform.transform.translation, transform.transform.rotation
+    return pin.SE3(pin.Quaternion(r.w, r.x, r.y, r.z).toRotationMatrix(), np.array([t.x, t.y, t.z]))
+
+
+def test_tf_chains_to_pinocchios_forward_kinematics(graph):
+    robot = RobotModel.shipped("kuka_kr5")
+    sim = graph.add(RobotSimNode, mode="lockstep")
+    probe = graph.node("probe")
+    moving, static = [], []
+    probe.create_subscription(tf2_msgs.TFMessage, "/tf", moving.append, 100)
+    probe.create_subscription(
+        tf2_msgs.TFMessage,
+        "/tf_static",
+        static.append,
+        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    )
+    commands = probe.create_publisher(Float64MultiArray, "velocity_commands", 10)
+    graph.spin_until(lambda: commands.get_subscription_count() > 0 and static, 10, "the sim and /tf_static")
+    commands.publish(Float64MultiArray(data=[0.3, -0.2, 0.1, 0.5, -0.4, 0.6]))
+    graph.spin_until(lambda: sim.sim.steps == 1 and moving and moving[-1].transforms[0].header.stamp.nanosec, 10, "/tf")
+    transforms = {t.child_frame_id: t for t in moving[-1].transforms + static[-1].transforms}
+    assert [transforms[f"link_{i}"].header.frame_id for i in range(1, 7)] == ["base_link"] + [
+        f"link_{i}" for i in range(1, 6)
+    ]
+    assert transforms["tool0"].header.frame_id == "link_6"
+    kinematics = Kinematics(robot)
+    kinematics.update(sim.sim.q)
+    chained = pin.SE3.Identity()
+    for child in [*(f"link_{i}" for i in range(1, 7)), "tool0"]:
+        chained = chained * placement(transforms[child])
+        expected = kinematics.placement(robot.frame_id(child))
+        np.testing.assert_allclose(chained.homogeneous, expected.homogeneous, atol=1e-12)
