@@ -43,10 +43,17 @@ from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics
 DEFAULT_TOPICS = [
     "joint_states",
     "velocity_commands",
+    "position_commands",
+    "effort_commands",
+    "pose_command",
     "task_error",
+    "manipulability",
     "reference",
+    "joint_reference",
     "target_pose",
     "robot_description",
+    "/tf",
+    "/tf_static",
     "/clock",
     "/diagnostics",
 ]

@@ -47,3 +47,23 @@ def test_tf_chains_to_pinocchios_forward_kinematics(graph):
         chained = chained * placement(transforms[child])
         expected = kinematics.placement(robot.frame_id(child))
         np.testing.assert_allclose(chained.homogeneous, expected.homogeneous, atol=1e-12)
+
+
+def test_a_recorded_bag_carries_tf_and_tf_static_decodable_with_rosbags(graph, tmp_path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from kinematic_control.bag_record import BagRecorder
+
+    recorder = graph.add(BagRecorder, output=str(tmp_path / "bag"))
+    sim = graph.add(RobotSimNode, mode="realtime")
+    graph.spin_until(lambda: recorder.recorded("/tf") >= 5 and recorder.recorded("/tf_static") >= 1, 20, "/tf recorded")
+    recorder.close()
+    with AnyReader([tmp_path / "bag"], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
+        assert {c.msgtype for c in connections} == {"tf2_msgs/msg/TFMessage"}
+        last = None
+        for connection, _, raw in reader.messages(connections=connections):
+            last = reader.deserialize(raw, connection.msgtype)
+        assert last is not None and len(last.transforms) >= 1
+    assert sim.tf is not None
