@@ -103,6 +103,14 @@ PARAMETERS = (
         read_only=True,
     ),
     ParameterSpec(
+        "lockstep_tf_rate",
+        50.0,
+        "Lockstep: at most this many /tf messages per wall second (a viewer needs no more; each costs ~0.2 ms "
+        "of a step). In real time /tf goes with every state.",
+        minimum=0.1,
+        maximum=1e6,
+    ),
+    ParameterSpec(
         "lockstep_resend_period",
         0.25,
         "Lockstep: wall seconds between repeats of the state while no command comes.",
@@ -141,6 +149,7 @@ class RobotSimNode(ConfiguredNode):
             self.create_timer(values["lockstep_resend_period"], self.resend_if_idle, clock=rclpy.clock.Clock())
         else:
             self.create_timer(values["dt"], self.realtime_step, clock=rclpy.clock.Clock())
+        self.last_tf_wall = -float("inf")
         self.tf = self._tf_publishers() if values["publish_tf"] else None
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
@@ -247,7 +256,9 @@ class RobotSimNode(ConfiguredNode):
         )
         message.header.stamp = stamp
         self.state_publisher.publish(message)
-        if self.tf is not None:
+        if self.tf is not None and (
+            not self.lockstep or time.monotonic() - self.last_tf_wall >= 1.0 / self.parameter_values["lockstep_tf_rate"]
+        ):
             self._publish_tf(stamp)
         self.last_publish_wall = time.monotonic()
 
@@ -280,6 +291,7 @@ class RobotSimNode(ConfiguredNode):
         return transforms
 
     def _publish_tf(self, stamp: Any) -> None:
+        self.last_tf_wall = time.monotonic()
         publisher, message_type, moving = self.tf
         self.tf_kinematics.update(self.sim.q)
         publisher.publish(message_type(transforms=self._transforms(moving, stamp)))

@@ -21,7 +21,7 @@ def placement(transform) -> pin.SE3:
 
 def test_tf_chains_to_pinocchios_forward_kinematics(graph):
     robot = RobotModel.shipped("kuka_kr5")
-    sim = graph.add(RobotSimNode, mode="lockstep")
+    sim = graph.add(RobotSimNode, mode="lockstep", lockstep_tf_rate=1e6)  # /tf with every state
     probe = graph.node("probe")
     moving, static = [], []
     probe.create_subscription(tf2_msgs.TFMessage, "/tf", moving.append, 100)
