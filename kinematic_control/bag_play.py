@@ -18,7 +18,6 @@ next n messages, whatever their time. `bag_messages()` reads a bag as (topic, ty
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -26,9 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -40,7 +36,7 @@ from rosgraph_msgs.msg import Clock
 from kinematic_control.bag_record import message_class
 from kinematic_control.bag_repair import BAG_DATA_ERRORS
 from kinematic_control.messages import time_msg
-from kinematic_control.node_support import ConfiguredNode, ParameterSpec
+from kinematic_control.node_support import ConfiguredNode, ParameterSpec, run_node
 
 CLOCK_TOPIC = "/clock"
 QUEUE_DEPTH = 1000
@@ -129,6 +125,9 @@ def replay_qos(offered: Sequence[Any]) -> QoSProfile:
 
 
 class BagPlayer(ConfiguredNode):
+    #: run_node reports these in one line and exits 2: the bag broke part way through.
+    fatal_errors = (BagReadError,)
+
     def __init__(self, **kwargs: Any) -> None:
         self.iterator: Iterator[BagMessage] | None = None
         super().__init__("bag_play", PARAMETERS, **kwargs)
@@ -286,36 +285,8 @@ class BagPlayer(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM."""
-    rclpy.init(args=args)
-    try:
-        node = BagPlayer()
-    except (ValueError, ParameterException) as error:
-        print(f"error: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor()
-    executor.add_node(node)
-    code = 0
-    try:
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.1)
-        linger = time.monotonic() + 0.5  # let the last messages reach reliable subscribers
-        while rclpy.ok() and time.monotonic() < linger:
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except BagReadError as error:  # the bag breaks part way through
-        print(f"error: {error}", file=sys.stderr)
-        code = 2
-    except Exception:
-        if rclpy.ok():
-            raise
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
+    return run_node(BagPlayer, args)
 
 
 if __name__ == "__main__":

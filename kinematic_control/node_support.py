@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gc
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -187,7 +188,9 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
 
     A node that cannot start (bad parameters, unknown robot) prints the reason and
-    returns 2, with no traceback.
+    returns 2, with no traceback. A node that ends by itself sets `finished` (its last
+    messages get half a second to reach reliable subscribers); one whose work can break
+    for good names the exceptions in `fatal_errors`: they are printed in one line, exit 2.
     """
     rclpy.init(args=args)
     try:
@@ -199,13 +202,20 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     executor = EventsExecutor()
     executor.add_node(node)
     gc.freeze()  # the start-up objects are long-lived; keep the collector off them
+    code = 0
     try:
         # EventsExecutor.spin() with no timeout never wakes in this rclpy (7.1.6), not even
         # for timers or SIGINT; spin_once with a finite timeout does.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=1.0)
+        while rclpy.ok() and not getattr(node, "finished", False):
+            executor.spin_once(timeout_sec=0.1)
+        linger = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < linger:
+            executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except getattr(node, "fatal_errors", ()) as error:
+        print(f"error: {error}", file=sys.stderr)
+        code = 2
     except Exception:
         # A callback that was publishing when a signal shut the context down fails on the
         # dead context (RCLError, or pybind11's RuntimeError); that is the shutdown, not a fault.
@@ -215,4 +225,4 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code

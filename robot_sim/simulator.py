@@ -174,6 +174,13 @@ class SimulatedRobot:
             raise
         return command
 
+    def _clamped(self, interface: Interface, command: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """command within [lower, upper]; a command that needed clamping is counted."""
+        if np.any((command < lower) | (command > upper)):
+            self.counters[interface].clamped += 1
+            return np.clip(command, lower, upper)
+        return command
+
     def _select(self, interface: Interface) -> None:
         """Make `interface` the active one; the state is continuous, so nothing jumps."""
         self.counters[interface].accepted += 1
@@ -187,10 +194,7 @@ class SimulatedRobot:
         and changes nothing."""
         command = self._take(Interface.VELOCITY, values, "velocity command")
         if self.enforce_limits:
-            limit = self.robot.velocity_limit
-            if np.any(np.abs(command) > limit):
-                self.counters[Interface.VELOCITY].clamped += 1
-                command = np.clip(command, -limit, limit)
+            command = self._clamped(Interface.VELOCITY, command, -self.robot.velocity_limit, self.robot.velocity_limit)
         self._select(Interface.VELOCITY)
         self._velocity_command = command
         if self.drives is not None:
@@ -202,9 +206,8 @@ class SimulatedRobot:
         self._set_position_target(target, Interface.POSITION)
 
     def _set_position_target(self, target: np.ndarray, interface: Interface) -> None:
-        if self.enforce_limits and np.any((target < self.robot.lower) | (target > self.robot.upper)):
-            self.counters[interface].clamped += 1
-            target = np.clip(target, self.robot.lower, self.robot.upper)
+        if self.enforce_limits:
+            target = self._clamped(interface, target, self.robot.lower, self.robot.upper)
         self._select(interface)
         self._position_target = target
         if self.drives is not None:
@@ -216,10 +219,7 @@ class SimulatedRobot:
             self.counters[Interface.EFFORT].rejected += 1
             raise CommandRejected("this sim has no dynamics model: effort commands need one")
         command = self._take(Interface.EFFORT, values, "effort command")
-        limit = self.robot.effort_limit
-        if np.any(np.abs(command) > limit):
-            self.counters[Interface.EFFORT].clamped += 1
-            command = np.clip(command, -limit, limit)
+        command = self._clamped(Interface.EFFORT, command, -self.robot.effort_limit, self.robot.effort_limit)
         self._select(Interface.EFFORT)
         self._effort_command = command
 
