@@ -8,8 +8,10 @@ stays latched).
 
 Timing: a wall-clock timer every `tick_period` seconds publishes every message whose bag
 time has come, the bag's time running at `rate` times wall time from the first tick. The
-log shows the progress every `progress_period` seconds. At the end the player stops
-(`finished`; main() exits) unless `loop`.
+progress shows as a bar on stderr (tqdm: bag seconds played of the bag's duration) when stderr
+is a terminal, as `ros2 bag play` has, and else as a log line every `progress_period`
+seconds (`progress_bar`: auto, on, off). At the end the player stops (`finished`; main()
+exits) unless `loop`.
 
 For tests the node can be stepped by hand instead (leave the timer out with `autoplay`
 false): `play_until(t_ns)` publishes every message up to bag time t_ns, `publish_next(n)` the
@@ -18,6 +20,7 @@ next n messages, whatever their time. `bag_messages()` reads a bag as (topic, ty
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -32,6 +35,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
+from tqdm import tqdm
 
 from kinematic_control.bag_record import message_class
 from kinematic_control.bag_repair import BAG_DATA_ERRORS
@@ -69,6 +73,13 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "progress_period", 5.0, "Wall seconds between progress lines in the log.", minimum=0.01, read_only=True
+    ),
+    ParameterSpec(
+        "progress_bar",
+        "auto",
+        "A progress bar on stderr: auto (when stderr is a terminal; else log lines), on, off (log lines).",
+        choices=("auto", "on", "off"),
+        read_only=True,
     ),
     ParameterSpec("autoplay", True, "Play on a timer; false: only play_until / publish_next do.", read_only=True),
 )
@@ -130,6 +141,7 @@ class BagPlayer(ConfiguredNode):
 
     def __init__(self, **kwargs: Any) -> None:
         self.iterator: Iterator[BagMessage] | None = None
+        self.bar: tqdm | None = None
         super().__init__("bag_play", PARAMETERS, **kwargs)
         values = self.parameter_values
         self.path = Path(values["bag"])
@@ -174,6 +186,15 @@ class BagPlayer(ConfiguredNode):
         self.wall_start: float | None = None
         self.last_progress = self.last_clock_wall = time.monotonic()
         self.timer = None
+        if values["autoplay"] and (
+            values["progress_bar"] == "on" or (values["progress_bar"] == "auto" and sys.stderr.isatty())
+        ):
+            self.bar = tqdm(
+                total=self.duration,
+                unit="s",
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s of the bag [{elapsed}<{remaining}]",
+                file=sys.stderr,
+            )
         if values["autoplay"]:
             self.timer = self.create_timer(values["tick_period"], self.tick, clock=rclpy.clock.Clock())
         self.get_logger().info(
@@ -255,7 +276,9 @@ class BagPlayer(ConfiguredNode):
         if self.clock_publisher is not None and now - self.last_clock_wall >= 1.0 / values["clock_rate"]:
             self.last_clock_wall = now
             self.publish_clock(min(target, self.end_ns))
-        if now - self.last_progress >= values["progress_period"]:
+        if self.bar is not None:
+            self.bar.update(self.played_seconds(target) - self.bar.n)
+        elif now - self.last_progress >= values["progress_period"]:
             self.last_progress = now
             self.get_logger().info(self.progress_text())
         if self.at_end:
@@ -264,14 +287,28 @@ class BagPlayer(ConfiguredNode):
                 self.get_logger().info(f"end of the bag ({self.published} messages): playing it again")
                 self._restart()
                 self.wall_start = now
+                if self.bar is not None:
+                    self.bar.reset()
             else:
                 self.finished = True
                 self.timer.cancel()
+                if self.bar is not None:
+                    self.bar.update(self.duration - self.bar.n)
+                    self.bar.close()
                 self.get_logger().info(f"done: {self.published} messages in {now - self.wall_start:.3f} s")
 
     def _play_due(self, target: int) -> None:
         while self.next_message is not None and self.next_message.time_ns <= target:
             self._publish(self.next_message)
+
+    @property
+    def duration(self) -> float:
+        """The bag seconds to play, from the offset to the bag's end."""
+        return max(0.0, (self.end_ns - self.origin_ns) / 1e9)
+
+    def played_seconds(self, target_ns: int) -> float:
+        """Bag seconds played when the bag's clock is at target_ns."""
+        return min(max(0.0, (target_ns - self.origin_ns) / 1e9), self.duration)
 
     def progress_text(self) -> str:
         # the bag's counts are of whole topics: with a start offset, only what went out is known
@@ -279,6 +316,8 @@ class BagPlayer(ConfiguredNode):
         return f"{100.0 * self.progress:5.1f} % ({self.published}{of} messages published)"
 
     def destroy_node(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
         if self.iterator is not None:
             self.iterator.close()
         super().destroy_node()

@@ -258,3 +258,21 @@ def test_bag_play_steps_by_hand_and_loops(graph, tmp_path):
 def test_bag_play_refuses_a_missing_bag(graph, tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
         graph.add(BagPlayer, bag=str(tmp_path / "nothing"))
+
+
+def test_bag_play_progress_bar_counts_the_bags_seconds_to_its_end(graph, tmp_path, capsys):
+    write_small_bag(tmp_path / "bag")  # 0.9 s of bag time
+    player = graph.add(BagPlayer, bag=str(tmp_path / "bag"), rate=10.0, start_offset=0.25, progress_bar="on")
+    assert player.bar is not None and player.bar.total == pytest.approx(0.65)
+    graph.spin_until(lambda: player.finished, 10, "the end of the bag")
+    assert player.bar.n == pytest.approx(player.bar.total), "the bar ends at the bag's duration"
+    assert "0.7/0.7 s of the bag" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("setting", ["off", "auto"])  # auto: pytest's stderr is no terminal
+def test_bag_play_without_a_progress_bar_logs_its_progress(graph, tmp_path, capsys, setting):
+    write_small_bag(tmp_path / "bag")
+    player = graph.add(BagPlayer, bag=str(tmp_path / "bag"), rate=10.0, progress_bar=setting)
+    assert player.bar is None
+    graph.spin_until(lambda: player.finished, 10, "the end of the bag")
+    assert "s of the bag" not in capsys.readouterr().err
