@@ -40,7 +40,16 @@
      m r^2 / 2; link 1's cylinder is tilted by atan(0.05 / 0.08) about y to lie along its
      segment. No joint damping, friction or rotor inertia. -->
 <robot name="darwin_mini_arms">
-  <link name="base_link"/>
+  <!-- Visuals: each arm link the cylinder of its inertia below, a torso box between the shoulders; drawing only. -->
+  <material name="darwin_blue"><color rgba="0.15 0.35 0.8 1.0"/></material>
+  <material name="darwin_grey"><color rgba="0.35 0.35 0.35 1.0"/></material>
+  <link name="base_link">
+    <visual>
+      <origin xyz="0 0 0.72" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.2 0.2"/></geometry>
+      <material name="darwin_grey"/>
+    </visual>
+  </link>
   <!-- left arm: the course's left_arm, E = uaibot's list_of_objects[1] ("__arm_right") -->
   <joint name="left_arm_base_joint" type="fixed">
     <parent link="base_link"/>
@@ -62,6 +71,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000483333" ixy="0" ixz="0" iyy="0.000483333" iyz="0" izz="0.000225"/>
     </inertial>
+    <visual>
+      <origin xyz="0.025 0 0.04" rpy="0 0.5585993153435624 0"/>
+      <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="left_joint_2" type="revolute">
     <parent link="left_link_1"/>
@@ -77,6 +91,11 @@
       <mass value="0.8"/>
       <inertia ixx="0.00036" ixy="0" ixz="0" iyy="0.00234" iyz="0" izz="0.00234"/>
     </inertial>
+    <visual>
+      <origin xyz="0.09 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="left_joint_3" type="revolute">
     <parent link="left_link_2"/>
@@ -92,6 +111,11 @@
       <mass value="0.6"/>
       <inertia ixx="0.00027" ixy="0" ixz="0" iyy="0.00278" iyz="0" izz="0.00278"/>
     </inertial>
+    <visual>
+      <origin xyz="0.115 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.23"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="left_hand_joint" type="fixed">
     <parent link="left_link_3"/>
@@ -120,6 +144,11 @@
       <mass value="0.5"/>
       <inertia ixx="0.000483333" ixy="0" ixz="0" iyy="0.000483333" iyz="0" izz="0.000225"/>
     </inertial>
+    <visual>
+      <origin xyz="0.025 0 0.04" rpy="0 0.5585993153435624 0"/>
+      <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="right_joint_2" type="revolute">
     <parent link="right_link_1"/>
@@ -135,6 +164,11 @@
       <mass value="0.8"/>
       <inertia ixx="0.00036" ixy="0" ixz="0" iyy="0.00234" iyz="0" izz="0.00234"/>
     </inertial>
+    <visual>
+      <origin xyz="0.09 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="right_joint_3" type="revolute">
     <parent link="right_link_2"/>
@@ -150,6 +184,11 @@
       <mass value="0.6"/>
       <inertia ixx="0.00027" ixy="0" ixz="0" iyy="0.00278" iyz="0" izz="0.00278"/>
     </inertial>
+    <visual>
+      <origin xyz="0.115 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.23"/></geometry>
+      <material name="darwin_blue"/>
+    </visual>
   </link>
   <joint name="right_hand_joint" type="fixed">
     <parent link="right_link_3"/>

@@ -36,7 +36,16 @@
      joint ranges (A2: 50.9 of 200 N m; A3: 13.5 %), 46 % with the rated 5 kg payload at tool0
      (checked over random configurations in test/test_dynamics.py). -->
 <robot name="kuka_kr5" xmlns:drake="http://drake.mit.edu">
-  <link name="base_link"/>
+  <!-- Visuals: the solids of the inertias below (and the fixed base's box), KUKA orange; drawing only. -->
+  <material name="kuka_orange"><color rgba="1.0 0.4 0.0 1.0"/></material>
+  <material name="kuka_grey"><color rgba="0.3 0.3 0.3 1.0"/></material>
+  <link name="base_link">
+    <visual>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.2 0.1"/></geometry>
+      <material name="kuka_grey"/>
+    </visual>
+  </link>
   <joint name="joint_a1" type="revolute">
     <parent link="base_link"/>
     <child link="link_1"/>
@@ -52,6 +61,11 @@
       <mass value="10.86"/>
       <inertia ixx="0.128646" ixy="0" ixz="0" iyy="0.128646" iyz="0" izz="0.043983"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0375 0 0.1675" rpy="0 0.22024872339068896 0"/>
+      <geometry><cylinder radius="0.09" length="0.3433"/></geometry>
+      <material name="kuka_orange"/>
+    </visual>
   </link>
   <joint name="joint_a2" type="revolute">
     <parent link="link_1"/>
@@ -68,6 +82,11 @@
       <mass value="5.45"/>
       <inertia ixx="0.0110817" ixy="0" ixz="0" iyy="0.0670464" iyz="0" izz="0.065048"/>
     </inertial>
+    <visual>
+      <origin xyz="0.1825 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.365 0.1 0.12"/></geometry>
+      <material name="kuka_orange"/>
+    </visual>
   </link>
   <joint name="joint_a3" type="revolute">
     <parent link="link_2"/>
@@ -84,6 +103,11 @@
       <mass value="2.69"/>
       <inertia ixx="0.006456" ixy="0" ixz="0" iyy="0.00827175" iyz="0" izz="0.00827175"/>
     </inertial>
+    <visual>
+      <origin xyz="0.045 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.15 0.12 0.12"/></geometry>
+      <material name="kuka_orange"/>
+    </visual>
   </link>
   <joint name="joint_a4" type="revolute">
     <parent link="link_3"/>
@@ -100,6 +124,11 @@
       <mass value="3.96"/>
       <inertia ixx="0.0566033" ixy="0" ixz="0" iyy="0.0566033" iyz="0" izz="0.00495"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.2025" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.405"/></geometry>
+      <material name="kuka_orange"/>
+    </visual>
   </link>
   <joint name="joint_a5" type="revolute">
     <parent link="link_4"/>
@@ -116,6 +145,11 @@
       <mass value="0.79"/>
       <inertia ixx="0.00105827" ixy="0" ixz="0" iyy="0.00105827" iyz="0" izz="0.000799875"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="kuka_orange"/>
+    </visual>
   </link>
   <joint name="joint_a6" type="revolute">
     <parent link="link_5"/>
@@ -132,6 +166,11 @@
       <mass value="0.28"/>
       <inertia ixx="0.000212333" ixy="0" ixz="0" iyy="0.000212333" iyz="0" izz="0.000126"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.08"/></geometry>
+      <material name="kuka_grey"/>
+    </visual>
   </link>
   <joint name="tool0_joint" type="fixed">
     <parent link="link_6"/>

@@ -7,6 +7,9 @@
      inertia, so pinocchio's dynamics equal the notes' H, C, G.
      Limits are not in the notes: joints turn freely within +-pi, at up to 10 rad/s and 100 N m. -->
 <robot name="two_link_planar">
+  <!-- Visuals: each link a rod along its 1 m segment, each point mass a ball; drawing only. -->
+  <material name="link_blue"><color rgba="0.2 0.4 0.9 1.0"/></material>
+  <material name="mass_red"><color rgba="0.85 0.15 0.1 1.0"/></material>
   <link name="base_link"/>
   <joint name="arm_base_joint" type="fixed">
     <parent link="base_link"/>
@@ -27,6 +30,16 @@
       <mass value="1.0"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+      <material name="link_blue"/>
+    </visual>
+    <visual>
+      <origin xyz="1 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.08"/></geometry>
+      <material name="mass_red"/>
+    </visual>
   </link>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
@@ -41,6 +54,16 @@
       <mass value="1.0"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+      <material name="link_blue"/>
+    </visual>
+    <visual>
+      <origin xyz="1 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.08"/></geometry>
+      <material name="mass_red"/>
+    </visual>
   </link>
   <joint name="tip_joint" type="fixed">
     <parent link="link_2"/>
