@@ -3,7 +3,8 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz (default: all; the 1 kHz loop records 60 s).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing (default: all; the 1 kHz loop
+records 60 s, the two bag benchmarks take about 35 s together).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -17,6 +18,8 @@ from pathlib import Path
 
 import benchmarks
 from benchmarks import (
+    bag_record_throughput,
+    bag_replay_timing,
     control_cycle,
     inverse_kinematics,
     lockstep_graph,
@@ -33,6 +36,8 @@ BENCHMARKS = {
     "inverse_kinematics": inverse_kinematics,
     "sim_step": sim_step,
     "realtime_loop_1khz": realtime_loop_1khz,
+    "bag_record_throughput": bag_record_throughput,
+    "bag_replay_timing": bag_replay_timing,
 }
 
 
