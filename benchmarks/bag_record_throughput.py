@@ -136,7 +136,6 @@ def record(rates: tuple[int, ...], phase: float) -> tuple[dict[int, dict[str, An
     executor = EventsExecutor(context=context)
     node = rclpy.create_node("bag_throughput_publisher", context=context)
     executor.add_node(node)
-    latest: dict[str, dict[str, int] | None] = {"counts": None}
     reports: list[dict[str, int]] = []
 
     def on_diagnostics(array: DiagnosticArray) -> None:
@@ -180,7 +179,6 @@ def record(rates: tuple[int, ...], phase: float) -> tuple[dict[int, dict[str, An
                 break
             if len(reports) >= 2 and reports[-1] == reports[-2] and reports[-1].keys() >= sent.keys():
                 break
-        latest["counts"] = reports[-1] if reports else None
     finally:
         killed = stop([process], STOP_WAIT) if process is not None else []
         executor.shutdown()
@@ -191,7 +189,7 @@ def record(rates: tuple[int, ...], phase: float) -> tuple[dict[int, dict[str, An
     counts = count_bag(bag)
     for rate in rates:
         phases[rate]["recorded"] = counts.get(topic_of(rate), 0)
-    run["diagnostics_counts"] = latest["counts"]
+    run["diagnostics_counts"] = reports[-1] if reports else None
     run["bag_bytes"] = sum(f.stat().st_size for f in bag.iterdir())
     shutil.rmtree(bag, ignore_errors=True)
     return phases, run
