@@ -89,22 +89,24 @@ def build_law(
 def _law_kind(
     robot: RobotModel, values: dict[str, Any], task: Task, control_function: ControlFunction, frame: str
 ) -> KinematicControlLaw:
-    """The plain law, the singularity-robust one, or one with a null-space objective."""
-    objective = values["secondary_objective"]
-    if values["singularity_robust"] and objective != "none":
-        raise ValueError("singularity_robust and a secondary_objective cannot be combined yet; choose one")
+    """The plain law, the singularity-robust one, either with a null-space objective."""
+    damping: float | AdaptiveDamping = values["damping"]
     if values["singularity_robust"]:
-        rule = AdaptiveDamping(values["damping"], values["damping_threshold"], values["damping_max"])
-        return AdaptiveDampingLaw(task, control_function, rule)
+        damping = AdaptiveDamping(values["damping"], values["damping_threshold"], values["damping_max"])
+    elif damping <= 0.0:
+        raise ValueError("damping 0 needs singularity_robust (with damping_max > 0): the solve fails at a singularity")
+    objective = values["secondary_objective"]
     if objective == "none":
-        return KinematicControlLaw(task, control_function, values["damping"])
+        if isinstance(damping, AdaptiveDamping):
+            return AdaptiveDampingLaw(task, control_function, damping)
+        return KinematicControlLaw(task, control_function, damping)
     gain = values["secondary_gain"]
     objectives = {
         "joint_centring": lambda: JointCentring(robot, gain),
         "limit_distance": lambda: LimitDistance(robot, gain),
         "manipulability": lambda: Manipulability(robot, frame, gain),
     }
-    return PrioritizedControlLaw(task, control_function, [objectives[objective]()], values["damping"])
+    return PrioritizedControlLaw(task, control_function, [objectives[objective]()], damping)
 
 
 def build_recovery(values: dict[str, Any], law: KinematicControlLaw | None) -> RecoveringLaw | None:

@@ -19,7 +19,7 @@ import numpy as np
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics
 from kinematic_controller.control_functions import ControlFunction
-from kinematic_controller.tasks import Task
+from kinematic_controller.tasks import Task, TaskEvaluation
 
 DEFAULT_DAMPING = 1e-3
 
@@ -48,6 +48,13 @@ def _damping_matrix(size: int, damping: float) -> np.ndarray:
     return matrix
 
 
+class SingularityDiagnostics(NamedTuple):
+    """What an adaptive law used in one cycle: sigma_min of J_r and the eps it chose."""
+
+    sigma_min: float
+    damping: float
+
+
 class ControlStep(NamedTuple):
     """What one control cycle computed: the command u (n,) and the task value r (g,)."""
 
@@ -74,8 +81,17 @@ class KinematicControlLaw:
     def compute(self, kinematics: Kinematics, reference: PoseReference) -> ControlStep:
         """u for the configuration `kinematics` was updated at and the reference sample."""
         evaluation = self.task.evaluate(kinematics, reference)
+        return ControlStep(self.task_command(evaluation), evaluation.value)
+
+    def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
+        """u = J_r^{+(eps)} (F(r) - dr/dt) for one evaluation of the task."""
         rate = self.control_function(evaluation.value) - evaluation.feedforward
-        return ControlStep(damped_pinv_solve(evaluation.jacobian, rate, self.damping), evaluation.value)
+        return damped_pinv_solve(evaluation.jacobian, rate, self.damping)
+
+    @property
+    def singularity(self) -> SingularityDiagnostics | None:
+        """sigma_min of J_r and the eps used in the latest cycle, for laws that adapt eps; else None."""
+        return None
 
     def __repr__(self) -> str:
         return f"KinematicControlLaw({self.task!r}, {self.control_function!r}, damping={self.damping})"

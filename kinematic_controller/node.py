@@ -56,7 +56,6 @@ from kinematic_controller.configuration import (
 from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
 from kinematic_controller.outputs import limit_velocity
 from kinematic_controller.reference_buffer import ReferenceBuffer
-from kinematic_controller.singularity import AdaptiveDampingLaw
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
@@ -84,7 +83,13 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
     ParameterSpec("sharpness", 1.0, "A of the arctan F = -gain arctan(A r).", minimum=1e-12, maximum=1e6),
     ParameterSpec("exponent", 0.5, "n of the power F = -gain |r|^(n-1) r.", minimum=1e-3, maximum=10.0),
-    ParameterSpec("damping", DEFAULT_DAMPING, "eps of the damped pseudoinverse.", minimum=1e-12, maximum=1e6),
+    ParameterSpec(
+        "damping",
+        DEFAULT_DAMPING,
+        "eps of the damped pseudoinverse (with singularity_robust: eps away from singularities, may be 0).",
+        minimum=0.0,
+        maximum=1e6,
+    ),
     ParameterSpec(
         "output_interface",
         "velocity",
@@ -404,21 +409,24 @@ class KinematicControllerNode(ConfiguredNode):
         values["max_abs_task_error"] = f"{largest:.6g}"
         if self.last_manipulability is not None:
             values["manipulability"] = f"{self.last_manipulability:.6g}"
-        singular = getattr(self.law, "last", None)
-        if isinstance(self.law, AdaptiveDampingLaw) and singular is not None:
-            values["sigma_min"], values["damping_used"] = f"{singular.sigma_min:.6g}", f"{singular.damping:.6g}"
-            if singular.sigma_min < self.parameter_values["damping_threshold"]:
-                return WARN, f"near a singularity: sigma_min {singular.sigma_min:.3g}, damping raised", values
+        warnings = []  # most urgent first; every part's values are reported whatever the status
+        if self.supervisor is not None:
+            values["supervisor_stops"] = self.supervisor.stop_count
+            if self.supervision_reason:
+                warnings.append(f"stopped by the supervisor: {self.supervision_reason}")
         if self.recovery is not None:
             values["failure_detection"] = (
                 f"{self.recovery.state}, {self.recovery.stall_count} stalls, {self.recovery.recovery_count} recoveries"
             )
             if self.recovery.state != "tracking":
-                return WARN, f"task error stalled: {self.recovery.state}", values
-        if self.supervisor is not None:
-            values["supervisor_stops"] = self.supervisor.stop_count
-            if self.supervision_reason:
-                return WARN, f"stopped by the supervisor: {self.supervision_reason}", values
+                warnings.append(f"task error stalled: {self.recovery.state}")
+        singular = self.law.singularity if self.law is not None else None
+        if singular is not None:
+            values["sigma_min"], values["damping_used"] = f"{singular.sigma_min:.6g}", f"{singular.damping:.6g}"
+            if singular.sigma_min < self.parameter_values["damping_threshold"]:
+                warnings.append(f"near a singularity: sigma_min {singular.sigma_min:.3g}, damping raised")
+        if warnings:
+            return WARN, "; ".join(warnings), values
         if largest < self.parameter_values["convergence_tolerance"]:
             return OK, "converged", values
         return OK, "tracking", values

@@ -45,8 +45,14 @@ from kinematic_control.manipulability import JACOBIAN_PARTS, yoshikawa
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
 from kinematic_controller.control_functions import ControlFunction
-from kinematic_controller.control_law import DEFAULT_DAMPING, ControlStep, KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.tasks import Task
+from kinematic_controller.control_law import (
+    DEFAULT_DAMPING,
+    ControlStep,
+    KinematicControlLaw,
+    SingularityDiagnostics,
+)
+from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
+from kinematic_controller.tasks import Task, TaskEvaluation
 
 
 def row_space_basis(matrix: np.ndarray, rank_tolerance: float | None = None) -> np.ndarray:
@@ -299,8 +305,11 @@ class PrioritizedControlLaw(KinematicControlLaw):
     such rows; with axis rows (pose, position_and_axis), expect u_0 to use them near their goal.
 
     Args:
-        task, control_function, damping: as `KinematicControlLaw`.
+        task, control_function: as `KinematicControlLaw`.
         objectives: one `SecondaryObjective` or several; their velocities add up to u_0.
+        damping: the main term's eps (> 0, as `KinematicControlLaw`), or an `AdaptiveDamping`
+            rule (as `AdaptiveDampingLaw`; with eps_0 = 0 the main term is J_r^+ away from
+            singularities, so J_r u = F(r) - dr/dt exactly, whatever u_0).
         rank_tolerance: relative singular-value cut-off of the projector (see
             `row_space_basis`).
     """
@@ -310,10 +319,14 @@ class PrioritizedControlLaw(KinematicControlLaw):
         task: Task,
         control_function: ControlFunction,
         objectives: SecondaryObjective | Sequence[SecondaryObjective],
-        damping: float = DEFAULT_DAMPING,
+        damping: float | AdaptiveDamping = DEFAULT_DAMPING,
         rank_tolerance: float | None = None,
     ) -> None:
-        super().__init__(task, control_function, damping)
+        if isinstance(damping, AdaptiveDamping):
+            self.main: KinematicControlLaw = AdaptiveDampingLaw(task, control_function, damping)
+        else:
+            self.main = KinematicControlLaw(task, control_function, damping)
+        self.task, self.control_function, self.damping = task, control_function, self.main.damping
         self.objectives = (objectives,) if isinstance(objectives, SecondaryObjective) else tuple(objectives)
         if not self.objectives:
             raise ValueError("a prioritized law needs at least one secondary objective")
@@ -327,8 +340,7 @@ class PrioritizedControlLaw(KinematicControlLaw):
 
     def compute(self, kinematics: Kinematics, reference: PoseReference) -> ControlStep:
         evaluation = self.task.evaluate(kinematics, reference)
-        rate = self.control_function(evaluation.value) - evaluation.feedforward
-        main = damped_pinv_solve(evaluation.jacobian, rate, self.damping)
+        main = self.task_command(evaluation)
         secondary = self.objectives[0].velocity(kinematics)
         for objective in self.objectives[1:]:
             secondary = secondary + objective.velocity(kinematics)
@@ -337,8 +349,19 @@ class PrioritizedControlLaw(KinematicControlLaw):
         self.last = PriorityTerms(main, secondary, projected, basis.shape[0] - basis.shape[1])
         return ControlStep(main + projected, evaluation.value)
 
+    def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
+        """The main term alone, J_r^{+(eps)} (F(r) - dr/dt), as the single-task law computes it."""
+        return self.main.task_command(evaluation)
+
+    @property
+    def singularity(self) -> SingularityDiagnostics | None:
+        return self.main.singularity
+
+    def _damping_repr(self) -> str:
+        return repr(self.main.adaptive_damping) if isinstance(self.main, AdaptiveDampingLaw) else repr(self.damping)
+
     def __repr__(self) -> str:
         return (
             f"PrioritizedControlLaw({self.task!r}, {self.control_function!r}, "
-            f"objectives={list(self.objectives)}, damping={self.damping})"
+            f"objectives={list(self.objectives)}, damping={self._damping_repr()})"
         )

@@ -16,22 +16,26 @@ sigma_min falls below a threshold:
     eps(sigma_min) = eps_0 + eps_max ( 1 - (sigma_min / threshold)^2 )   sigma_min < threshold
 
 Here eps is the term added to J J^T, the square of those papers' damping factor lambda
-(lambda^2 = lambda_max^2 (1 - (sigma_min / threshold)^2)); eps_0 keeps the solve positive
-definite at sigma_min = 0. eps is continuous in sigma_min and equals eps_0 (the constant
-law's eps) everywhere away from singularities, so there the two laws give the same command.
+(lambda^2 = lambda_max^2 (1 - (sigma_min / threshold)^2)). eps is continuous in sigma_min
+and equals eps_0 (the constant law's eps) everywhere away from singularities, so there the
+two laws give the same command. eps_0 = 0 is those papers' own form: no damping and the
+exact pseudoinverse J_r^+ wherever sigma_min >= threshold (then J_r J_r^+ = I: the task
+falls exactly as F asks), damping only near a singularity.
+
+What damping cannot do: along a singular direction the task falls at K sigma^2 / (sigma^2 + eps),
+so more damping never makes it fall faster; it bounds the joint speed there (at most
+|b| / (2 sqrt(eps)), against |b| / sigma undamped). Where the error lies wholly in the lost
+directions (J_r^T b = 0), every damped law commands u = 0: that stall is for the failure
+detection's remedy (failure_detection.py) to break.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics
 from kinematic_controller.control_functions import ControlFunction
-from kinematic_controller.control_law import ControlStep, KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.tasks import Task
+from kinematic_controller.control_law import KinematicControlLaw, SingularityDiagnostics, damped_pinv_solve
+from kinematic_controller.tasks import Task, TaskEvaluation
 
 
 def smallest_singular_value(matrix: np.ndarray) -> float:
@@ -41,28 +45,25 @@ def smallest_singular_value(matrix: np.ndarray) -> float:
     return float(np.linalg.svd(matrix, compute_uv=False)[-1])
 
 
-class SingularityDiagnostics(NamedTuple):
-    """What the adaptive law used in one cycle: sigma_min of J_r and the eps it chose."""
-
-    sigma_min: float
-    damping: float
-
-
 class AdaptiveDamping:
     """eps(sigma_min) = eps_0 + eps_max (1 - (sigma_min / threshold)^2) below the threshold, else eps_0.
 
     Args:
-        eps_0: the damping away from singularities, > 0 (the notes' 1e-3).
+        eps_0: the damping away from singularities, >= 0 (the notes' 1e-3; 0 is Chiaverini's
+            form, the exact pseudoinverse wherever sigma_min >= threshold).
         sigma_threshold: where the extra damping starts [J_r's unit, m/rad for a position task], > 0.
-        eps_max: the extra damping at sigma_min = 0, >= 0.
+        eps_max: the extra damping at sigma_min = 0, >= 0; eps_0 + eps_max > 0, so that
+            J_r J_r^T + eps I stays positive definite at sigma_min = 0.
     """
 
     def __init__(self, eps_0: float, sigma_threshold: float, eps_max: float) -> None:
-        for name, value in (("eps_0", eps_0), ("sigma_threshold", sigma_threshold)):
-            if not np.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{name} must be finite and > 0, got {value}")
-        if not np.isfinite(eps_max) or eps_max < 0.0:
-            raise ValueError(f"eps_max must be finite and >= 0, got {eps_max}")
+        for name, value, low in (("eps_0", eps_0, 0.0), ("eps_max", eps_max, 0.0)):
+            if not np.isfinite(value) or value < low:
+                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        if not np.isfinite(sigma_threshold) or sigma_threshold <= 0.0:
+            raise ValueError(f"sigma_threshold must be finite and > 0, got {sigma_threshold}")
+        if eps_0 + eps_max <= 0.0:
+            raise ValueError("eps_0 and eps_max are both 0: the solve would fail at a singularity; make one > 0")
         self.eps_0, self.sigma_threshold, self.eps_max = float(eps_0), float(sigma_threshold), float(eps_max)
 
     def __call__(self, sigma_min: float) -> float:
@@ -84,10 +85,11 @@ class AdaptiveDamping:
 class AdaptiveDampingLaw(KinematicControlLaw):
     """u = J_r^{+(eps(sigma_min))} (F(r) - dr/dt): the notes' law with `AdaptiveDamping`'s eps.
 
-    The same `compute(kinematics, reference) -> ControlStep` as `KinematicControlLaw`, and the
-    same damped solve (`damped_pinv_solve`), so with sigma_min >= threshold the command is
-    the constant-eps law's with eps = eps_0, bit for bit. `last` holds the latest
-    `SingularityDiagnostics` (sigma_min and eps used); `damping` is eps_0.
+    The same `compute(kinematics, reference) -> ControlStep` and `task_command(evaluation)` as
+    `KinematicControlLaw`, and the same damped solve (`damped_pinv_solve`), so with
+    sigma_min >= threshold the command is the constant-eps law's with eps = eps_0, bit for
+    bit. `singularity` holds the latest `SingularityDiagnostics` (sigma_min and eps used);
+    `damping` is eps_0.
 
     Args:
         task, control_function: as `KinematicControlLaw`.
@@ -97,15 +99,19 @@ class AdaptiveDampingLaw(KinematicControlLaw):
     def __init__(self, task: Task, control_function: ControlFunction, damping: AdaptiveDamping) -> None:
         if not isinstance(damping, AdaptiveDamping):
             raise TypeError(f"damping must be an AdaptiveDamping, got {type(damping).__name__}")
-        super().__init__(task, control_function, damping.eps_0)
+        # not KinematicControlLaw.__init__: eps_0 may be 0 here, which the constant law refuses
+        self.task, self.control_function, self.damping = task, control_function, damping.eps_0
         self.adaptive_damping = damping
         self.last: SingularityDiagnostics | None = None
 
-    def compute(self, kinematics: Kinematics, reference: PoseReference) -> ControlStep:
-        evaluation = self.task.evaluate(kinematics, reference)
+    def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
         rate = self.control_function(evaluation.value) - evaluation.feedforward
         self.last = self.adaptive_damping.for_jacobian(evaluation.jacobian)
-        return ControlStep(damped_pinv_solve(evaluation.jacobian, rate, self.last.damping), evaluation.value)
+        return damped_pinv_solve(evaluation.jacobian, rate, self.last.damping)
+
+    @property
+    def singularity(self) -> SingularityDiagnostics | None:
+        return self.last
 
     def __repr__(self) -> str:
         return f"AdaptiveDampingLaw({self.task!r}, {self.control_function!r}, {self.adaptive_damping!r})"

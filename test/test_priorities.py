@@ -21,6 +21,7 @@ from kinematic_controller.priorities import (
     null_space_projector,
     project_onto_null_space,
 )
+from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
 from kinematic_controller.tasks import PoseTask
 from robot_sim.simulator import SimulatedRobot
 from task_publishers.trajectories import offset_pose
@@ -217,27 +218,55 @@ def test_holding_the_tool_the_joints_move_away_from_the_limits(kr5):
     assert distance[-1] >= 0.29, f"the nearest limit is {distance[-1]:.4f} of its range away after 6 s"
 
 
-def test_reaching_the_deviation_is_first_order_in_dt_with_exact_inverse_and_has_a_damping_floor(kr5):
-    """The strongest true statement when the task moves (Example 1's offset, position only, from
-    REACH_START, centring gain 0.3). The projected term is exact (above), so what remains is
-    (a) the integrator's second order, O(dt |N u_0|^2), and (b) the damped term's task-space gain
-    J J^{+(eps)} = U diag(sigma^2 / (sigma^2 + eps)) U^T, which depends on q and so differs between
-    runs whose q differ. With eps = 1e-12 only (a) is left: the deviation halves with dt
-    (3.9e-6, 2.0e-6, 9.7e-7). With the notes' eps = 1e-3, (b) adds a floor that dt does not
-    shrink (4.8e-6, 3.1e-6, 2.9e-6): equality within 1e-6 does not hold while the damped main
-    term moves the task at different q."""
+#: Chiaverini's form of the robust damping: eps = 0 (J_r^+) wherever sigma_min >= 0.05.
+EXACT_AWAY_FROM_SINGULARITIES = AdaptiveDamping(eps_0=0.0, sigma_threshold=0.05, eps_max=0.05)
+
+
+@pytest.mark.parametrize(("name", "bound"), [("centring", 6e-7), ("limits", 9e-7), ("manipulability", 7e-7)], ids=str)
+def test_reaching_at_1_khz_with_the_exact_main_term_the_error_equals_the_single_task_run_within_1e_6(kr5, name, bound):
+    """Example 1's offset for the position task from REACH_START (0.47 m), 6 s at dt = 1 ms, the
+    main term J_r^+ (sigma_min(J_v) >= 0.05 throughout, so eps = 0): J_r u = F(r) - dr/dt
+    whatever u_0, and only the Euler step's second order separates the two runs. Measured
+    deviation / measure at the end, single-task -> prioritized: centring 5.4e-7, 0.482 -> 0.406;
+    limits 8.0e-7, H - 6: 1.366 -> 1.122; manipulability 5.9e-7, w: 0.1264 -> 0.1308."""
+    objective, dt, task = objectives(kr5)[name], 0.001, position_task(kr5)
+    rule = EXACT_AWAY_FROM_SINGULARITIES
+    single = run(kr5, AdaptiveDampingLaw(task, LinearControl(GAIN), rule), REACH_START, EXAMPLE_1_OFFSET, dt=dt)
+    law = PrioritizedControlLaw(task, LinearControl(GAIN), objective, rule)
+    prioritized = run(kr5, law, REACH_START, EXAMPLE_1_OFFSET, dt=dt)
+    deviation = task_deviation(single, prioritized)
+    assert law.singularity.damping == 0.0
+    assert np.abs(single.task_values[-1]).max() < 1e-4
+    assert deviation <= bound, f"the task's error differs from the single-task run by {deviation:.3g}"
+    single_end, prioritized_end = measures(kr5, objective, np.array([single.positions[-1], prioritized.positions[-1]]))
+    improved = prioritized_end > single_end if name == "manipulability" else prioritized_end < single_end
+    assert improved, f"{objective!r}: {single_end:.5f} (single task) -> {prioritized_end:.5f}"
+
+
+def test_reaching_the_deviation_is_first_order_in_dt_with_the_exact_main_term_and_has_a_damping_floor(kr5):
+    """The same reach, centring gain 0.3, at dt = 10, 5, 2.5 ms. The projected term is exact
+    (above), so what remains is (a) the integrator's second order, O(dt |N u_0|^2), and (b) with
+    a damped main term, its task-space gain J J^{+(eps)} = U diag(sigma^2 / (sigma^2 + eps)) U^T,
+    which depends on q and so differs between runs whose q differ. With eps = 0 (Chiaverini's
+    form away from singularities) only (a) is left: the deviation halves with dt (3.9e-6,
+    2.0e-6, 9.7e-7). With the notes' constant eps = 1e-3, (b) adds a floor that dt does not
+    shrink (4.8e-6, 3.1e-6, 2.9e-6)."""
     task = position_task(kr5)
     deviations = {}
-    for eps in (1e-3, 1e-12):
+    for damping in (1e-3, EXACT_AWAY_FROM_SINGULARITIES):
         for dt in (0.01, 0.005, 0.0025):
-            single = run(kr5, KinematicControlLaw(task, LinearControl(GAIN), eps), REACH_START, EXAMPLE_1_OFFSET, dt=dt)
-            law = PrioritizedControlLaw(task, LinearControl(GAIN), JointCentring(kr5, 0.3), eps)
-            deviations[eps, dt] = task_deviation(single, run(kr5, law, REACH_START, EXAMPLE_1_OFFSET, dt=dt))
-    exact = [deviations[1e-12, dt] for dt in (0.01, 0.005, 0.0025)]
-    damped = [deviations[1e-3, dt] for dt in (0.01, 0.005, 0.0025)]
+            if isinstance(damping, AdaptiveDamping):
+                single_law = AdaptiveDampingLaw(task, LinearControl(GAIN), damping)
+            else:
+                single_law = KinematicControlLaw(task, LinearControl(GAIN), damping)
+            single = run(kr5, single_law, REACH_START, EXAMPLE_1_OFFSET, dt=dt)
+            law = PrioritizedControlLaw(task, LinearControl(GAIN), JointCentring(kr5, 0.3), damping)
+            deviations[repr(damping), dt] = task_deviation(single, run(kr5, law, REACH_START, EXAMPLE_1_OFFSET, dt=dt))
+    exact = [deviations[repr(EXACT_AWAY_FROM_SINGULARITIES), dt] for dt in (0.01, 0.005, 0.0025)]
+    damped = [deviations[repr(1e-3), dt] for dt in (0.01, 0.005, 0.0025)]
     ratios = [exact[0] / exact[1], exact[1] / exact[2]]
-    assert all(1.8 <= ratio <= 2.2 for ratio in ratios), f"eps = 1e-12: {exact}, ratios {ratios}"
-    assert damped[2] >= 2.5 * exact[2], f"eps = 1e-3: {damped} against eps = 1e-12: {exact}"
+    assert all(1.8 <= ratio <= 2.2 for ratio in ratios), f"eps = 0: {exact}, ratios {ratios}"
+    assert damped[2] >= 2.5 * exact[2], f"eps = 1e-3: {damped} against eps = 0: {exact}"
     assert max(damped) <= 1e-5, f"eps = 1e-3: {damped}"
 
 

@@ -13,6 +13,7 @@ from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
 from kinematic_controller.control_functions import LinearControl
 from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
+from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
 from kinematic_controller.singularity import (
     AdaptiveDamping,
     AdaptiveDampingLaw,
@@ -70,11 +71,32 @@ def test_rule_is_eps_0_above_the_threshold_and_grows_to_eps_0_plus_eps_max_at_ze
 
 @pytest.mark.parametrize(
     ("arguments", "name"),
-    [((0.0, 0.1, 0.05), "eps_0"), ((1e-3, -0.1, 0.05), "sigma_threshold"), ((1e-3, 0.1, float("nan")), "eps_max")],
+    [
+        ((-1e-3, 0.1, 0.05), "eps_0"),
+        ((1e-3, -0.1, 0.05), "sigma_threshold"),
+        ((1e-3, 0.1, float("nan")), "eps_max"),
+        ((0.0, 0.1, 0.0), "both 0"),
+    ],
 )
 def test_rule_refuses_bad_parameters_by_name(arguments, name):
     with pytest.raises(ValueError, match=name):
         AdaptiveDamping(*arguments)
+
+
+def test_with_eps_0_zero_the_rule_is_the_exact_pseudoinverse_above_the_threshold(kr5):
+    """Chiaverini's form: eps = 0 where sigma_min >= threshold, so J_r u = F(r) - dr/dt exactly."""
+    rule = AdaptiveDamping(eps_0=0.0, sigma_threshold=0.05, eps_max=0.01)
+    assert rule(0.05) == rule(1.0) == 0.0 and rule(0.0) == 0.01
+    kinematics = Kinematics(kr5)
+    kinematics.update(np.array([1.57, -1.57, 0.0, 1.2, 0.9, 2.0]))
+    task = PoseTask(kr5, "tool0", aligned_axes="")
+    law = AdaptiveDampingLaw(task, LinearControl(2.0), rule)
+    reference = PoseReference(kinematics.pose(kr5.frame_id("tool0")).position + [0.1, -0.1, 0.2])
+    evaluation = task.evaluate(kinematics, reference)
+    u = law.compute(kinematics, reference).command
+    assert law.singularity.damping == 0.0 and law.singularity.sigma_min > 0.05
+    residual = np.abs(evaluation.jacobian @ u - (-2.0 * evaluation.value - evaluation.feedforward)).max()
+    assert residual <= 1e-12, residual
 
 
 def test_law_reports_sigma_min_and_the_eps_it_used(kr5):
@@ -268,3 +290,70 @@ def test_darwin_example_3_from_straight_elbows_both_laws_keep_the_ball(arms):
     assert errors(constant)[0] == pytest.approx(0.073, abs=1e-3)
     assert errors(constant)[-1] < 0.005 and errors(adaptive)[-1] < 0.01
     assert errors(adaptive)[-1] > errors(constant)[-1]
+
+
+def inward_along_the_lost_directions(robot: RobotModel, start: np.ndarray, depth: float = 0.015) -> tuple:
+    """Targets for Example 3's stack at straight elbows whose error lies wholly in the lost
+    directions: J_r^T r = 0 exactly, so every damped law commands u = 0 (see singularity.py).
+
+    With x_E, x_D the hands' errors, r = [x_E - x_D; (x_E + x_D) / 2] and
+    J_r^T r = [J_E^T (1.25 x_E - 0.75 x_D); J_D^T (1.25 x_D - 0.75 x_E)]; both vanish when
+    1.25 x_E - 0.75 x_D and 1.25 x_D - 0.75 x_E lie along the hands' lost directions l_E, l_D
+    (each J_v's left singular vector of sigma = 0, pointing to its shoulder): x_E = -depth
+    (1.25 l_E + 0.75 l_D), x_D = -depth (0.75 l_E + 1.25 l_D). Returns (relative offset
+    s_ED0, midpoint target, J_r^T r at the start)."""
+    kinematics = Kinematics(robot)
+    kinematics.update(start)
+    hands, lost = {}, {}
+    for side in ("left", "right"):
+        hands[side] = kinematics.placement(robot.frame_id(f"{side}_hand")).translation.copy()
+        shoulder = kinematics.placement(robot.frame_id(f"{side}_link_1")).translation
+        left_singular = np.linalg.svd(kinematics.jacobian(robot.frame_id(f"{side}_hand"))[:3])[0][:, -1]
+        lost[side] = left_singular * np.sign(left_singular @ (shoulder - hands[side]))
+    error_left = -depth * (1.25 * lost["left"] + 0.75 * lost["right"])
+    error_right = -depth * (0.75 * lost["left"] + 1.25 * lost["right"])
+    left, right = hands["left"] - error_left, hands["right"] - error_right
+    offset, midpoint = left - right, 0.5 * (left + right)
+    task = StackedTask(
+        [RelativePositionTask(robot, "left_hand", "right_hand", offset), MidpointTask(robot, "left_hand", "right_hand")]
+    )
+    evaluation = task.evaluate(kinematics, PoseReference(midpoint))
+    return offset, midpoint, evaluation.jacobian.T @ evaluation.value
+
+
+def test_darwin_straight_elbows_error_in_the_lost_directions_stalls_every_damped_law_and_the_remedy_escapes(arms):
+    """Where the constant-eps law really stalls, adaptive damping stalls too: |r| = 0.030 (both
+    hands 3 cm inside a straight arm's reach, along it), J_r^T r = 2e-17, so u = J_r^T (J_r J_r^T
+    + eps I)^{-1} r = 0 for every eps. Measured over 5 s: constant eps = 1e-3 |r| 0.0300 -> 0.0300
+    (peak |u| 1.4e-3 rad/s, the rounding's slow growth), adaptive |r| unchanged, peak |u| 1.5e-15.
+    What gets out is the failure detection's remedy around the adaptive law (the controller's
+    failure_detection): stalled at 1.0 s, a 0.5 s random motion, then the law; every |r_i| < 1e-3
+    from 5.4, 10.9, 10.0, 10.2, 6.2 s for seeds 0..4, |r| <= 4.2e-8 at 15 s."""
+    start = straight_elbows(arms)
+    offset, midpoint, gradient = inward_along_the_lost_directions(arms, start)
+    assert np.abs(gradient).max() < 1e-15
+    task = StackedTask(
+        [RelativePositionTask(arms, "left_hand", "right_hand", offset), MidpointTask(arms, "left_hand", "right_hand")]
+    )
+    target = ConstantPose(midpoint, np.eye(3))
+    rule = AdaptiveDamping(EPS_0, 0.05, 0.01)
+    for law in (
+        KinematicControlLaw(task, LinearControl(5.0), EPS_0),
+        AdaptiveDampingLaw(task, LinearControl(5.0), rule),
+    ):
+        run = run_closed_loop(law, SimulatedRobot(arms, DT, start), target.sample, 500)
+        assert errors(run)[0] == pytest.approx(0.03, abs=1e-4)
+        assert errors(run)[-1] > 0.0299, f"{law!r} moved: |r| {errors(run)[-1]:.4g} after 5 s"
+        assert np.abs(run.commands).max() < 0.01, f"{law!r}: peak |u| {np.abs(run.commands).max():.3g}"
+    for seed in range(5):
+        law = RecoveringLaw(
+            AdaptiveDampingLaw(task, LinearControl(5.0), rule), StallDetector(1.0, 0.05, 1e-3), 0.5, 1.0, seed
+        )
+        sim, kinematics, reference = SimulatedRobot(arms, DT, start), Kinematics(arms), PoseReference(midpoint)
+        for _ in range(1500):
+            kinematics.update(sim.q)
+            step = law.compute(kinematics, reference, sim.time)
+            sim.set_velocity_command(step.command)
+            sim.step()
+        assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
+        assert np.abs(step.task_value).max() < 1e-6, f"seed {seed}: |r| {np.linalg.norm(step.task_value):.3g} at 15 s"
