@@ -35,6 +35,8 @@ setup(
             "bag_play = kinematic_control.bag_play:main",
             "plot_run = kinematic_control.plot_run:main",
             "bag_repair = kinematic_control.bag_repair:main",
+            "live_view = kinematic_control.live_view:main",
+            "bag_view = kinematic_control.bag_view:main",
         ],
     },
 )

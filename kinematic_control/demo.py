@@ -6,7 +6,8 @@ Starts robot_sim (realtime), kinematic_controller and constant_pose_publisher as
 processes (their output goes to <output>/<name>.log), records the graph into <output>/bag
 with an in-process BagRecorder, prints the task error as it falls, and stops when every
 |r_i| < 1e-3 (exit 0) or after --timeout seconds (exit 1). Then it writes
-<output>/example1.png with plot_run and prints the run's summary.
+<output>/example1.png with plot_run and prints the run's summary, and <output>/example1.html
+with bag_view (the run in 3D, self-contained: open it in a browser).
 """
 
 from __future__ import annotations
@@ -37,7 +38,13 @@ PROCESSES = {
     EXAMPLE.publisher: ros_args(**EXAMPLE.publisher_parameters),
 }
 #: What the demo writes into its output directory; only such a directory is removed.
-OUTPUTS = {"bag", "example1.png", *(f"{name}.log" for name in PROCESSES)}
+OUTPUTS = {
+    "bag",
+    "example1.png",
+    *(f"example1_{kind}.png" for kind in ("task", "commands", "joints", "path")),  # plot_run's figure_paths
+    "example1.html",
+    *(f"{name}.log" for name in PROCESSES),
+}
 
 
 class DemoError(Exception):
@@ -111,12 +118,13 @@ def run(output: Path, timeout: float) -> int:
     from rclpy.parameter import Parameter
 
     from kinematic_control.bag_record import BagRecorder
+    from kinematic_control.bag_view import BagViewError, bag_view
     from kinematic_control.plot_run import PlotRunError, plot_run
 
     start = time.monotonic()
     deadline = start + timeout
     prepare_output(output)
-    bag, figure = output / "bag", output / "example1.png"
+    bag, figure, view = output / "bag", output / "example1.png", output / "example1.html"
     # The processes take SIGINT's disposition from this one: make sure it is not "ignored"
     # (it is when this runs in the background of a non-interactive shell).
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -199,6 +207,10 @@ def run(output: Path, timeout: float) -> int:
         except PlotRunError as error:
             print(f"demo: no figure: {error}", file=sys.stderr)
             converged = False
+        try:
+            print(f"3D view: {bag_view(bag, view)[0]}")
+        except BagViewError as error:
+            print(f"demo: no 3D view: {error}", file=sys.stderr)
     else:
         print(f"bag: {bag}")
     print(f"logs: {', '.join(str(p.log_path) for p in processes)}")

@@ -43,6 +43,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from kinematic_control.bag_repair import BAG_DATA_ERRORS
+from kinematic_control.pose_reference import PoseReference
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
 JOINT_STATES, DESCRIPTION, REFERENCE, TARGET_POSE = "joint_states", "robot_description", "reference", "target_pose"
@@ -100,6 +101,8 @@ class Run:
     joints: JointSeries | None = None
     urdf: str | None = None
     reference_path: np.ndarray | None = None  # (samples, 3) [m]
+    reference_stamps: np.ndarray | None = None  # header stamp + time_from_start of each sample [s]
+    reference_rotations: np.ndarray | None = None  # (samples, 3, 3): R_d of each sample
     target_positions: np.ndarray | None = None  # (samples, 3) [m]
     counts: dict[str, int] = field(default_factory=dict)  # topic name: messages
     notes: list[str] = field(default_factory=list)  # what is missing or could not be used
@@ -241,7 +244,7 @@ def read_bag(bag_path: str | Path) -> Run:
         rows: dict[str, list[list[float]]] = {TASK_ERROR: [], run.command_topic: []}
         labels = ""
         states: dict[int, tuple[int, object]] = {}  # header stamp: (bag time, message), first of each stamp
-        references: list[tuple[int, list[float]]] = []
+        references: list[tuple[int, PoseReference]] = []
         targets: list[list[float]] = []
         selected = [c for c in reader.connections if c.id in wanted]
         for connection, stamp, data in reader.messages(connections=selected):
@@ -258,7 +261,7 @@ def read_bag(bag_path: str | Path) -> Run:
             elif topic == DESCRIPTION:
                 run.urdf = message.data
             elif topic == REFERENCE:
-                references += _reference_positions(message, run.notes)
+                references += _reference_samples(message, run.notes)
             elif topic == TARGET_POSE:
                 targets.append(_position(message.pose.position))
     times = [s[0] for topic, s in stamps.items() if s and topic != JOINT_STATES] or [min(stamps[JOINT_STATES])]
@@ -281,7 +284,9 @@ def read_bag(bag_path: str | Path) -> Run:
             run.joints = _from_start(run.joints)
     if references:
         references.sort(key=lambda sample: sample[0])
-        run.reference_path = np.array([position for _, position in references])
+        run.reference_path = np.array([sample.position for _, sample in references])
+        run.reference_stamps = np.array([stamp for stamp, _ in references], dtype=np.int64) * 1e-9
+        run.reference_rotations = np.array([sample.rotation for _, sample in references])
     if targets:
         run.target_positions = np.array(targets)
     missing = []
@@ -299,11 +304,11 @@ def read_bag(bag_path: str | Path) -> Run:
     return run
 
 
-def _reference_positions(message, notes: list[str]) -> list[tuple[int, list[float]]]:
+def _reference_samples(message, notes: list[str]) -> list[tuple[int, PoseReference]]:
     from kinematic_control.messages import MessageRejected, reference_samples
 
     try:
-        return [(time, list(sample.position)) for time, sample in reference_samples(message)]
+        return reference_samples(message)
     except MessageRejected as error:
         notes.append(f"a reference message ({error})")
         return []

@@ -213,3 +213,4 @@ def test_the_demo_converges_and_writes_its_results(tmp_path):
     assert "converged: every |r_i| < 0.001 after" in result.stdout
     assert (output / "bag" / "metadata.yaml").is_file()
     assert (output / "example1.png").read_bytes()[:4] == b"\x89PNG"
+    assert (output / "example1.html").read_text().count("MeshCat.Viewer") == 1 and "3D view:" in result.stdout
