@@ -49,7 +49,7 @@ def _damping_matrix(size: int, damping: float) -> np.ndarray:
 
 
 class SingularityDiagnostics(NamedTuple):
-    """What an adaptive law used in one cycle: sigma_min of J_r and the eps it chose."""
+    """What an adaptive law used in one cycle: sigma_min of the task's motion Jacobian and the eps it chose."""
 
     sigma_min: float
     damping: float
@@ -90,7 +90,7 @@ class KinematicControlLaw:
 
     @property
     def singularity(self) -> SingularityDiagnostics | None:
-        """sigma_min of J_r and the eps used in the latest cycle, for laws that adapt eps; else None."""
+        """sigma_min and the eps used in the latest cycle, for laws that adapt eps; else None."""
         return None
 
     def __repr__(self) -> str:

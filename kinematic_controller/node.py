@@ -113,7 +113,8 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "singularity_robust",
         False,
-        "Damping that grows as the smallest singular value of J_r falls below damping_threshold "
+        "Damping that grows as the smallest singular value of the task's motion Jacobian (J_r; with axis rows "
+        "the frame's J_v rows and J_w) falls below damping_threshold "
         "(eps = damping + damping_max (1 - (sigma_min / threshold)^2)).",
     ),
     ParameterSpec("damping_threshold", 0.05, "sigma_min below which the damping grows.", minimum=1e-9, maximum=1e3),

@@ -22,6 +22,12 @@ two laws give the same command. eps_0 = 0 is those papers' own form: no damping 
 exact pseudoinverse J_r^+ wherever sigma_min >= threshold (then J_r J_r^+ = I: the task
 falls exactly as F asks), damping only near a singularity.
 
+sigma_min is measured on the task's motion Jacobian J_m (`TaskEvaluation.singularity_jacobian`):
+J_r itself for the position, relative-position, midpoint and joint tasks, and for a pose task
+with axis rows the frame's [J_v rows; J_w]. Those axis rows (a_d x a_e)^T J_w vanish at their
+goal, so sigma_min(J_r) falls to 0 at every pose task's goal, and damping raised there would
+slow the last millimetres of every such task, though the robot is nowhere near a singularity.
+
 What damping cannot do: along a singular direction the task falls at K sigma^2 / (sigma^2 + eps),
 so more damping never makes it fall faster; it bounds the joint speed there (at most
 |b| / (2 sqrt(eps)), against |b| / sigma undamped). Where the error lies wholly in the lost
@@ -74,7 +80,7 @@ class AdaptiveDamping:
         return self.eps_0 + self.eps_max * (1.0 - ratio * ratio)
 
     def for_jacobian(self, jacobian: np.ndarray) -> SingularityDiagnostics:
-        """sigma_min of J_r and eps(sigma_min)."""
+        """sigma_min of a Jacobian (J_m or J_r) and eps(sigma_min)."""
         sigma_min = smallest_singular_value(jacobian)
         return SingularityDiagnostics(sigma_min, self(sigma_min))
 
@@ -106,7 +112,7 @@ class AdaptiveDampingLaw(KinematicControlLaw):
 
     def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
         rate = self.control_function(evaluation.value) - evaluation.feedforward
-        self.last = self.adaptive_damping.for_jacobian(evaluation.jacobian)
+        self.last = self.adaptive_damping.for_jacobian(evaluation.singularity_jacobian)
         return damped_pinv_solve(evaluation.jacobian, rate, self.last.damping)
 
     @property

@@ -41,11 +41,13 @@ def test_singularity_robust_damping_reports_sigma_min_at_the_kr5s_singular_wrist
     assert "singularity" in message, message
 
 
-def test_singularity_robust_damping_still_reaches_example_1s_position(graph):
-    """On the position task; with the axis rows, whose Jacobian vanishes at their goal, the raised
-    damping slows the last millimetres (max |r_i| 2.8e-3 after 8 s on the full pose)."""
-    controller, _ = run_example_1(graph, 800, task="position", singularity_robust=True)
+def test_singularity_robust_damping_still_reaches_example_1s_pose(graph):
+    """Example 1 itself (full pose, from the singular wrist): every |r_i| < 1e-3 from 3.38 s (the
+    constant law: 3.03 s), 2.3e-4 at 8 s. sigma_min is that of the tool's J_geo: measured on J_r,
+    whose axis rows vanish at their goal, the raised damping left 2.8e-3 after 8 s."""
+    controller, _ = run_example_1(graph, 800, singularity_robust=True)
     assert np.max(np.abs(controller.last_task_value)) < 1e-3
+    assert float(controller.report()[2]["damping_used"]) == controller.law.adaptive_damping.eps_0
 
 
 @pytest.mark.parametrize("objective", ["joint_centring", "limit_distance", "manipulability"])

@@ -25,6 +25,8 @@ from robot_sim.simulator import SimulatedRobot
 from task_publishers.trajectories import Circle, ConstantPose, offset_pose
 
 DT, EPS_0 = 0.01, 1e-3
+#: A configuration away from singularities: sigma_min of the tool's J_geo = 0.133.
+REACHED = np.array([1.57, -1.2, -0.4, 1.2, 0.9, 2.0])
 
 
 @pytest.fixture(scope="module")
@@ -215,12 +217,14 @@ def test_kr5_wrist_singularity_lost_direction_is_what_the_turn_needs(kr5):
 def test_kr5_at_q5_0_adaptive_damping_falls_faster_than_the_equally_damped_constant_law_and_slower_than_eps_0(kr5):
     """The measured trade, |r| from 0.650 (after 2 s, after 5 s) and peak |u|:
         constant eps_0 = 1e-3:            0.0127, 2.9e-4,  5.47 rad/s
-        adaptive (1e-3, 0.1, 0.05):       0.305,  1.17e-2, 1.39 rad/s
+        adaptive (1e-3, 0.1, 0.05):       0.303,  1.59e-3, 3.22 rad/s
         constant eps_0 + eps_max = 0.051: 0.308,  4.8e-2,  0.87 rad/s
     Against a constant law damped as much as the adaptive one is at sigma_min = 0, the adaptive
-    law's error after 5 s is 4.1x smaller (equal while sigma_min is below the threshold, ahead
-    once it is past); against the notes' constant eps_0 it is 40x larger, for a 3.9x lower peak
-    joint speed. The constant eps_0 law does not stall at this singularity."""
+    law's error after 5 s is 30x smaller (equal while sigma_min(J_geo) is below the threshold,
+    ahead once it is past); against the notes' constant eps_0 it is 5.4x larger, for a 1.7x
+    lower peak joint speed. The constant eps_0 law does not stall at this singularity.
+    (Measured on J_r instead of the frame's J_geo, the adaptive law ended at 1.17e-2: the axis
+    rows' rank loss at the goal kept the damping raised.)"""
     task = PoseTask(kr5, "tool0")
     rule = AdaptiveDamping(EPS_0, 0.1, 0.05)
     laws = {
@@ -232,10 +236,10 @@ def test_kr5_at_q5_0_adaptive_damping_falls_faster_than_the_equally_damped_const
     final = {name: errors(run)[-1] for name, run in runs.items()}
     peak = {name: np.abs(run.commands).max() for name, run in runs.items()}
     assert errors(runs["adaptive"])[0] == pytest.approx(0.65, abs=0.01)
-    assert final["adaptive"] < 0.02, f"the adaptive law's error after 5 s is {final['adaptive']:.3g}"
-    assert final["heavy"] > 3.0 * final["adaptive"], final
-    assert peak["constant"] > 3.0 * peak["adaptive"], peak
-    assert final["constant"] < final["adaptive"] / 10.0, final
+    assert final["adaptive"] < 0.003, f"the adaptive law's error after 5 s is {final['adaptive']:.3g}"
+    assert final["heavy"] > 10.0 * final["adaptive"], final
+    assert peak["constant"] > 1.5 * peak["adaptive"], peak
+    assert final["constant"] < final["adaptive"] / 3.0, final
 
 
 def straight_elbows(robot: RobotModel) -> np.ndarray:
@@ -357,3 +361,88 @@ def test_darwin_straight_elbows_error_in_the_lost_directions_stalls_every_damped
             sim.step()
         assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
         assert np.abs(step.task_value).max() < 1e-6, f"seed {seed}: |r| {np.linalg.norm(step.task_value):.3g} at 15 s"
+
+
+def kr5_target_in_the_lost_direction(robot: RobotModel, turn: float = 0.5) -> PoseReference:
+    """A full-pose target for UAIBot's q0 (q5 = 0) with J_r^T r = 0: a stall for every damped law.
+
+    J_r = diag(I, M) J_geo with M the 3 x 3 map of the axis rows, and J_geo^T w = 0 for the
+    lost twist w = [w_v; w_w]. So r = [mu w_v; r_axes] with M^T r_axes = mu w_w gives
+    J_r^T r = mu J_geo^T w = 0. The orientation R_d = exp(turn k) R_e with the axis k found by
+    a fixed-point iteration until M^T r_axes is parallel to w_w; then s_d = s_e - mu w_v."""
+    kinematics = Kinematics(robot)
+    kinematics.update(robot.initial_positions)
+    tool = robot.frame_id("tool0")
+    geometric = kinematics.jacobian(tool)
+    lost = np.linalg.svd(geometric)[0][:, -1]
+    pose, task = kinematics.pose(tool), PoseTask(robot, "tool0")
+    lost_angular = lost[3:] / np.linalg.norm(lost[3:])
+    axis = lost_angular.copy()
+    for _ in range(200):
+        rotation = pin.exp3(turn * axis) @ pose.rotation
+        evaluation = task.evaluate(kinematics, PoseReference(pose.position, rotation))
+        axis_map = evaluation.jacobian[3:] @ np.linalg.pinv(geometric[3:])  # M, from M J_w
+        gradient = axis_map.T @ evaluation.value[3:]
+        direction = gradient / np.linalg.norm(gradient) * np.sign(gradient @ lost_angular)
+        axis = axis + 0.5 * (lost_angular - direction)
+        axis /= np.linalg.norm(axis)
+    mu = gradient @ lost[3:] / (lost[3:] @ lost[3:])
+    return PoseReference(pose.position - mu * lost[:3], rotation)
+
+
+def test_kr5_at_q5_0_error_in_the_lost_direction_stalls_the_adaptive_law_and_the_remedy_escapes(kr5):
+    """UAIBot's q0, a target 0.21 m along x and turned 0.5 rad so that J_r^T r = 1e-16 (|r| = 0.272):
+    the adaptive law (1e-3, 0.1, 0.05) commands |u| <= 1e-15 and |r| stays put for 10 s. With
+    the failure detection's remedy around it: stalled at 1.0 s, a 0.5 s random motion, then
+    every |r_i| < 1e-3 from 4.6 to 5.6 s (seeds 0..4), 3.3e-5 at 20 s. (The constant eps = 1e-3
+    law, for which this stall is unstable, got out here by amplifying rounding, 1e-3 at 3.3 s:
+    not something to rely on; Darwin's stall above held it for 5 s.)"""
+    reference = kr5_target_in_the_lost_direction(kr5)
+    task, rule = PoseTask(kr5, "tool0"), AdaptiveDamping(EPS_0, 0.1, 0.05)
+    kinematics = Kinematics(kr5)
+    kinematics.update(kr5.initial_positions)
+    evaluation = task.evaluate(kinematics, reference)
+    assert np.linalg.norm(evaluation.value) == pytest.approx(0.272, abs=1e-3)
+    assert np.abs(evaluation.jacobian.T @ evaluation.value).max() < 1e-14
+    target = ConstantPose(reference.position, reference.rotation)
+    run = run_closed_loop(
+        AdaptiveDampingLaw(task, LinearControl(2.0), rule), SimulatedRobot(kr5, DT), target.sample, 1000
+    )
+    assert np.abs(run.commands).max() < 1e-12 and errors(run)[-1] == pytest.approx(errors(run)[0], rel=1e-9)
+    for seed in range(5):
+        law = RecoveringLaw(
+            AdaptiveDampingLaw(task, LinearControl(2.0), rule), StallDetector(1.0, 0.05, 1e-3), 0.5, 1.0, seed
+        )
+        sim = SimulatedRobot(kr5, DT)
+        for _ in range(1000):
+            kinematics.update(sim.q)
+            step = law.compute(kinematics, reference, sim.time)
+            sim.set_velocity_command(step.command)
+            sim.step()
+        assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
+        assert np.abs(step.task_value).max() < 1e-3, (
+            f"seed {seed}: max |r_i| {np.abs(step.task_value).max():.3g} at 10 s"
+        )
+
+
+@pytest.mark.parametrize(("position", "axes"), [("xyz", "xyz"), ("xyz", "z"), ("xz", "y"), ("", "xy"), ("xyz", "")])
+def test_the_damping_measures_the_frames_motion_not_the_axis_rows_which_vanish_at_their_goal(kr5, position, axes):
+    """J_m = [chosen rows of J_v; J_w] with axis rows, else J_r; the axis rows are a map of J_w
+    (J_r's axis rows = M J_w). At a pose reached exactly, J_r's axis rows are 0 while J_m keeps
+    the robot's own singular values."""
+    kinematics = Kinematics(kr5)
+    kinematics.update(REACHED)
+    task = PoseTask(kr5, "tool0", position_components=position, aligned_axes=axes)
+    pose = kinematics.pose(kr5.frame_id("tool0"))
+    geometric = kinematics.jacobian(kr5.frame_id("tool0"))
+    turned = PoseReference(pose.position + 0.1, pin.exp3(np.array([0.3, -0.2, 0.5])) @ pose.rotation)
+    for reference in (turned, PoseReference(pose.position, pose.rotation)):
+        evaluation = task.evaluate(kinematics, reference)
+        rows = ["xyz".index(c) for c in position] + ([3, 4, 5] if axes else [])
+        np.testing.assert_array_equal(evaluation.singularity_jacobian, geometric[rows])
+        if axes:
+            axis_map = evaluation.jacobian[len(position) :] @ np.linalg.pinv(geometric[3:])
+            np.testing.assert_allclose(axis_map @ geometric[3:], evaluation.jacobian[len(position) :], atol=1e-12)
+    if axes:
+        assert smallest_singular_value(evaluation.jacobian) < 1e-12  # at the goal
+    assert smallest_singular_value(evaluation.singularity_jacobian) > 0.05

@@ -28,6 +28,10 @@ class PoseTask(Task):
     A partial pose keeps only some rows: `position_components` picks among x, y, z of
     s_e - s_d, `aligned_axes` among the axis terms. Example 2 of the notes is
     position "xyz" with aligned axis "z".
+
+    With axis terms the evaluation also carries J_m = [chosen rows of J_v; J_w], the frame's
+    motion before the axis map (a_d x a_e)^T, which vanishes at the goal: there J_r loses
+    rank while the robot does not.
     """
 
     def __init__(
@@ -73,6 +77,9 @@ class PoseTask(Task):
                 # with d a_d/dt = omega_d x a_d:  -(d a_d/dt)^T a_e = -omega_d^T (a_d x a_e)
                 feedforward.append(-(w1 * c1 + w2 * c2 + w3 * c3))
             rows.append(np.array(crosses) @ jacobian[3:])  # a_d^T S(a_e) J_w = (a_d x a_e)^T J_w
+            # J_m: the position rows and the whole J_w, which the axis rows map by (a_d x a_e)^T
+            motion = jacobian if self._position_indices == [0, 1, 2] else np.concatenate([rows[0], jacobian[3:]])
+            return TaskEvaluation(np.array(value), np.concatenate(rows), np.array(feedforward), motion)
         return TaskEvaluation(np.array(value), np.concatenate(rows), np.array(feedforward))
 
     def __repr__(self) -> str:

@@ -18,6 +18,8 @@ class StackedTask(Task):
         r(q, t) = [ r_1(q, t) ; ... ; r_k(q, t) ]
         J_r = [ J_r1 ; ... ; J_rk ]        dr/dt = [ dr_1/dt ; ... ; dr_k/dt ]
 
+    (and J_m = [ J_m1 ; ... ; J_mk ] when a sub-task has a map of its own, see TaskEvaluation)
+
     Every sub-task reads the same kinematics snapshot and the same reference sample. The
     control law then solves for all of them at once (no priorities: the damped least-squares
     compromise when they conflict). Example 3 is StackedTask([RelativePositionTask(...),
@@ -51,10 +53,14 @@ class StackedTask(Task):
 
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
         evaluations = [task.evaluate(kinematics, reference) for task in self.tasks]
+        motion = None
+        if any(evaluation.motion_jacobian is not None for evaluation in evaluations):
+            motion = np.vstack([evaluation.singularity_jacobian for evaluation in evaluations])
         return TaskEvaluation(
             np.concatenate([evaluation.value for evaluation in evaluations]),
             np.vstack([evaluation.jacobian for evaluation in evaluations]),
             np.concatenate([evaluation.feedforward for evaluation in evaluations]),
+            motion,
         )
 
     def __repr__(self) -> str:

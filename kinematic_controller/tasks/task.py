@@ -18,11 +18,22 @@ class TaskEvaluation(NamedTuple):
         value: r(q, t), shape (g,).
         jacobian: J_r(q, t) = dr/dq, shape (g, n).
         feedforward: the task feedforward, the partial derivative dr/dt at fixed q, shape (g,).
+        motion_jacobian: where J_r = A J_m, with J_m the Jacobian of the frame motions the task
+            reads and A the task's own map, J_m (rows, n); None: J_r itself (A = I). A
+            singularity of the robot is one of J_m; A may lose rank where the robot has none:
+            the pose task's axis rows (a_d x a_e)^T J_w vanish at their goal. The
+            singularity-robust damping measures sigma_min on J_m.
     """
 
     value: np.ndarray
     jacobian: np.ndarray
     feedforward: np.ndarray
+    motion_jacobian: np.ndarray | None = None
+
+    @property
+    def singularity_jacobian(self) -> np.ndarray:
+        """J_m, or J_r where the task has no map of its own."""
+        return self.jacobian if self.motion_jacobian is None else self.motion_jacobian
 
 
 class Task(ABC):
