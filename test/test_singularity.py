@@ -296,6 +296,22 @@ def test_darwin_example_3_from_straight_elbows_both_laws_keep_the_ball(arms):
     assert errors(adaptive)[-1] > errors(constant)[-1]
 
 
+def stall_detector() -> StallDetector:
+    """The controller's default: stalled when ||r|| falls by less than 5 % in 1 s, unless below 1e-3."""
+    return StallDetector(1.0, 0.05, 1e-3)
+
+
+def run_recovering(law: RecoveringLaw, sim: SimulatedRobot, reference: PoseReference, cycles: int) -> np.ndarray:
+    """The core loop of a RecoveringLaw (it takes t) on a constant reference; r at the last cycle."""
+    kinematics = Kinematics(sim.robot)
+    for _ in range(cycles):
+        kinematics.update(sim.q)
+        step = law.compute(kinematics, reference, sim.time)
+        sim.set_velocity_command(step.command)
+        sim.step()
+    return step.task_value
+
+
 def inward_along_the_lost_directions(robot: RobotModel, start: np.ndarray, depth: float = 0.015) -> tuple:
     """Targets for Example 3's stack at straight elbows whose error lies wholly in the lost
     directions: J_r^T r = 0 exactly, so every damped law commands u = 0 (see singularity.py).
@@ -350,17 +366,10 @@ def test_darwin_straight_elbows_error_in_the_lost_directions_stalls_every_damped
         assert errors(run)[-1] > 0.0299, f"{law!r} moved: |r| {errors(run)[-1]:.4g} after 5 s"
         assert np.abs(run.commands).max() < 0.01, f"{law!r}: peak |u| {np.abs(run.commands).max():.3g}"
     for seed in range(5):
-        law = RecoveringLaw(
-            AdaptiveDampingLaw(task, LinearControl(5.0), rule), StallDetector(1.0, 0.05, 1e-3), 0.5, 1.0, seed
-        )
-        sim, kinematics, reference = SimulatedRobot(arms, DT, start), Kinematics(arms), PoseReference(midpoint)
-        for _ in range(1500):
-            kinematics.update(sim.q)
-            step = law.compute(kinematics, reference, sim.time)
-            sim.set_velocity_command(step.command)
-            sim.step()
+        law = RecoveringLaw(AdaptiveDampingLaw(task, LinearControl(5.0), rule), stall_detector(), 0.5, 1.0, seed)
+        final = run_recovering(law, SimulatedRobot(arms, DT, start), PoseReference(midpoint), 1500)
         assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
-        assert np.abs(step.task_value).max() < 1e-6, f"seed {seed}: |r| {np.linalg.norm(step.task_value):.3g} at 15 s"
+        assert np.abs(final).max() < 1e-6, f"seed {seed}: |r| {np.linalg.norm(final):.3g} at 15 s"
 
 
 def kr5_target_in_the_lost_direction(robot: RobotModel, turn: float = 0.5) -> PoseReference:
@@ -410,19 +419,10 @@ def test_kr5_at_q5_0_error_in_the_lost_direction_stalls_the_adaptive_law_and_the
     )
     assert np.abs(run.commands).max() < 1e-12 and errors(run)[-1] == pytest.approx(errors(run)[0], rel=1e-9)
     for seed in range(5):
-        law = RecoveringLaw(
-            AdaptiveDampingLaw(task, LinearControl(2.0), rule), StallDetector(1.0, 0.05, 1e-3), 0.5, 1.0, seed
-        )
-        sim = SimulatedRobot(kr5, DT)
-        for _ in range(1000):
-            kinematics.update(sim.q)
-            step = law.compute(kinematics, reference, sim.time)
-            sim.set_velocity_command(step.command)
-            sim.step()
+        law = RecoveringLaw(AdaptiveDampingLaw(task, LinearControl(2.0), rule), stall_detector(), 0.5, 1.0, seed)
+        final = run_recovering(law, SimulatedRobot(kr5, DT), reference, 1000)
         assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
-        assert np.abs(step.task_value).max() < 1e-3, (
-            f"seed {seed}: max |r_i| {np.abs(step.task_value).max():.3g} at 10 s"
-        )
+        assert np.abs(final).max() < 1e-3, f"seed {seed}: max |r_i| {np.abs(final).max():.3g} at 10 s"
 
 
 @pytest.mark.parametrize(("position", "axes"), [("xyz", "xyz"), ("xyz", "z"), ("xz", "y"), ("", "xy"), ("xyz", "")])
