@@ -2,7 +2,10 @@
 
 One process, one rclpy Context and one EventsExecutor spun from the main thread. Graphs:
 - full: robot_sim (lockstep, limits off) + kinematic_controller + circle_publisher, the
-  parameters of EXAMPLES['example2_linear'] (controller and publisher on sim time);
+  parameters of EXAMPLES['example2_linear'] (controller and publisher on sim time), one
+  reference sample per message (points_per_message 1, the default);
+- full, 10 / 20 points: the same with points_per_message 10 / 20, one reference message
+  every 10 / 20 ticks (the same run to the bit, test/test_graph_lockstep.py);
 - sim + controller: the same without the reference stream; the controller follows a
   constant target_pose (the circle's start), so the difference to `full` is the cost of
   the circle_publisher node and of the reference messages;
@@ -66,6 +69,8 @@ RUN_TIMEOUT = 60.0
 SPIN_ONCE_TIMEOUT = 0.05
 TARGET_RTF = 50.0
 LOOPS = ("spin_once", "future")
+#: The full graph's kinds and their circle_publisher points_per_message.
+FULL = {"full": 1, "full10": 10, "full20": 20}
 
 COLUMNS = [
     ("label", "graph / executor loop"),
@@ -190,8 +195,13 @@ class LockstepGraph:
             self._add(lambda **kwargs: ZeroResponder(self.sim.robot.nq, **kwargs))
         else:
             self._add(KinematicControllerNode, use_sim_time=True, **example.controller)
-            if self.kind == "full":
-                self._add(CirclePublisherNode, use_sim_time=True, **example.publisher_parameters)
+            if self.kind in FULL:
+                self._add(
+                    CirclePublisherNode,
+                    use_sim_time=True,
+                    points_per_message=FULL[self.kind],
+                    **example.publisher_parameters,
+                )
             else:
                 message = circle_start_target(example)
                 self._add(lambda **kwargs: TargetPoseSender(message, **kwargs))
@@ -252,6 +262,8 @@ def one_run(kind: str, loop: str) -> dict[str, Any]:
 
 LABELS = {
     "full": "full: sim + controller + circle_publisher",
+    "full10": "full, points_per_message 10",
+    "full20": "full, points_per_message 20",
     "controller": "sim + controller (constant target_pose)",
     "floor": "floor: sim + zero responder",
 }
@@ -425,7 +437,13 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
     from trajectory_msgs.msg import MultiDOFJointTrajectory
 
     from kinematic_control.joint_order import JointOrder
-    from kinematic_control.messages import float_array, reference_message, reference_samples, time_msg
+    from kinematic_control.messages import (
+        float_array,
+        reference_message,
+        reference_points_message,
+        reference_samples,
+        time_msg,
+    )
     from kinematic_control.robot_model import RobotModel
 
     robot = RobotModel.shipped(example.sim["robot"])
@@ -447,6 +465,15 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
             "trajectory_msgs/MultiDOFJointTrajectory (reference)",
             1,
             lambda: reference_message(sample, stamp, "base_link", ""),
+            MultiDOFJointTrajectory,
+            reference_samples,
+        ),
+        (
+            "MultiDOFJointTrajectory, 10 points (points_per_message 10)",
+            0.1,
+            lambda: reference_points_message(
+                [(k * 10_000_000, circle.sample(1.23 + k * 0.01)) for k in range(10)], stamp, "base_link", ""
+            ),
             MultiDOFJointTrajectory,
             reference_samples,
         ),
@@ -560,7 +587,7 @@ def profile(steps: int = STEPS) -> dict[str, Any]:
 
 
 def run(details: bool = True) -> dict[str, Any]:
-    cases = [(kind, loop) for kind in ("full", "controller", "floor") for loop in LOOPS]
+    cases = [(kind, loop) for kind in (*FULL, "controller", "floor") for loop in LOOPS]
     runs: dict[tuple[str, str], list[dict[str, Any]]] = {case: [] for case in cases}
     for _ in range(REPETITIONS):  # interleaved, so a slow spell of the machine hits every case alike
         for case in cases:
@@ -568,7 +595,14 @@ def run(details: bool = True) -> dict[str, Any]:
     rows = [summarize(kind, loop, runs[kind, loop]) for kind, loop in cases]
     by = {(row["kind"], row["loop"]): row for row in rows}
     targets = [
-        target(f"full graph real-time factor [{loop}]", by["full", loop]["rtf"], TARGET_RTF, "x", at_most=False)
+        target(
+            f"full graph real-time factor, points_per_message {points} [{loop}]",
+            by[kind, loop]["rtf"],
+            TARGET_RTF,
+            "x",
+            at_most=False,
+        )
+        for kind, points in FULL.items()
         for loop in LOOPS
     ]
     notes = []
@@ -580,6 +614,13 @@ def run(details: bool = True) -> dict[str, Any]:
             f"reference stream (circle_publisher + reference messages) {full - controller:.0f} us "
             f"= {100 * (full - controller) / full:.0f} %"
         )
+        for kind, points in FULL.items():
+            if points > 1:
+                batched = by[kind, loop]["us_per_step"]
+                notes.append(
+                    f"[{loop}] points_per_message {points}: {batched:.0f} us/step, the reference stream "
+                    f"{batched - controller:.0f} us (1 point: {full - controller:.0f} us)"
+                )
     notes.append(
         f"Example 2 ({EXAMPLE.name}), {STEPS} timed steps after {WARMUP_STEPS} start-up steps, "
         f"median of {REPETITIONS} fresh graphs (cases interleaved); RTF = {STEPS} x dt / wall (median); "

@@ -6,6 +6,7 @@ No rclpy here: message classes only, so the conversions are unit-tested like the
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -97,16 +98,31 @@ def reference_point(reference: PoseReference, time_from_start_ns: int = 0) -> Mu
                 angular=_to_vector3(reference.angular_acceleration),
             )
         ],
-        time_from_start=Duration(sec=time_from_start_ns // 1_000_000_000, nanosec=time_from_start_ns % 1_000_000_000),
+        time_from_start=_duration(time_from_start_ns),
     )
+
+
+def _duration(ns: int) -> Duration:
+    return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def reference_message(
     reference: PoseReference, stamp_ns: int, frame_id: str, end_effector_frame: str
 ) -> MultiDOFJointTrajectory:
     """The `reference` topic's message for one sample at stamp_ns."""
+    return reference_points_message([(0, reference)], stamp_ns, frame_id, end_effector_frame)
+
+
+def reference_points_message(
+    samples: Sequence[tuple[int, PoseReference]], stamp_ns: int, frame_id: str, end_effector_frame: str
+) -> MultiDOFJointTrajectory:
+    """The `reference` topic's message for samples (time_from_start [ns], sample) after stamp_ns.
+
+    `reference_samples` reads them back at stamp_ns + time_from_start, in integer ns.
+    """
     message = MultiDOFJointTrajectory(
-        joint_names=[end_effector_frame] if end_effector_frame else [], points=[reference_point(reference)]
+        joint_names=[end_effector_frame] if end_effector_frame else [],
+        points=[reference_point(sample, offset_ns) for offset_ns, sample in samples],
     )
     message.header.stamp = time_msg(stamp_ns)
     message.header.frame_id = frame_id
@@ -164,14 +180,23 @@ def pose_stamped(reference: PoseReference, stamp_ns: int, frame_id: str) -> Pose
 
 def joint_reference_message(reference: JointReference, stamp_ns: int, joint_names: list[str]) -> JointTrajectory:
     """The `joint_reference` topic's message (trajectory_msgs/JointTrajectory, one point) for one sample."""
+    return joint_reference_points_message([(0, reference)], stamp_ns, joint_names)
+
+
+def joint_reference_points_message(
+    samples: Sequence[tuple[int, JointReference]], stamp_ns: int, joint_names: list[str]
+) -> JointTrajectory:
+    """The `joint_reference` topic's message for samples (time_from_start [ns], sample) after stamp_ns."""
     message = JointTrajectory(
         joint_names=list(joint_names),
         points=[
             JointTrajectoryPoint(
-                positions=reference.positions.tolist(),
-                velocities=reference.velocities.tolist(),
-                accelerations=reference.accelerations.tolist(),
+                positions=sample.positions.tolist(),
+                velocities=sample.velocities.tolist(),
+                accelerations=sample.accelerations.tolist(),
+                time_from_start=_duration(offset_ns),
             )
+            for offset_ns, sample in samples
         ],
     )
     message.header.stamp = time_msg(stamp_ns)

@@ -18,7 +18,7 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -28,6 +28,7 @@ from rclpy.parameter import Parameter
 from kinematic_control.robot_model import RobotModel, RobotModelError
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class ParameterSpec:
 
     Attributes:
         choices: the allowed strings, for a string parameter.
-        minimum, maximum: the allowed closed range, for a float parameter.
+        minimum, maximum: the allowed closed range, for a float or an integer parameter.
         read_only: set at start-up only (from YAML or the command line).
     """
 
@@ -55,7 +56,16 @@ class ParameterSpec:
         if self.choices:
             description += f" One of: {', '.join(self.choices)}."
         descriptor = ParameterDescriptor(description=description, read_only=self.read_only)
-        if self.minimum is not None or self.maximum is not None:
+        if isinstance(self.default, int) and not isinstance(self.default, bool):
+            if self.minimum is not None or self.maximum is not None:
+                descriptor.integer_range = [
+                    IntegerRange(
+                        from_value=INT64_MIN if self.minimum is None else int(self.minimum),
+                        to_value=INT64_MAX if self.maximum is None else int(self.maximum),
+                        step=1,
+                    )
+                ]
+        elif self.minimum is not None or self.maximum is not None:
             descriptor.floating_point_range = [
                 FloatingPointRange(
                     from_value=-sys.float_info.max if self.minimum is None else self.minimum,

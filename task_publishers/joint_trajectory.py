@@ -1,7 +1,8 @@
 """joint_trajectory_publisher: joint configurations at given times joined by minimum-jerk segments.
 
 Publishes `joint_reference` (trajectory_msgs/JointTrajectory, one point: q_d, dq_d/dt,
-d2q_d/dt2, stamped on the clock in use) for the controller's joint task (task:=joint).
+d2q_d/dt2, stamped on the clock in use; with `points_per_message` several ticks' points, as
+the pose streams) for the controller's joint task (task:=joint).
 `times` [s] are strictly increasing, `positions` holds n values per waypoint in the robot's
 joint order; the last configuration is held after the end.
 """
@@ -13,7 +14,7 @@ from typing import Any
 from trajectory_msgs.msg import JointTrajectory
 
 from kinematic_control.joint_reference import JointReference
-from kinematic_control.messages import joint_reference_message
+from kinematic_control.messages import joint_reference_points_message
 from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
 from task_publishers.reference_publisher import ReferencePublisherNode, vectors
 from task_publishers.trajectories import JointTrajectory as JointTrajectoryCurve
@@ -45,8 +46,8 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
             )
         self.trajectory = JointTrajectoryCurve(list(zip(values["times"], configurations, strict=True)))
 
-    def message(self, sample: JointReference, stamp_ns: int) -> JointTrajectory:
-        return joint_reference_message(sample, stamp_ns, self.robot.joint_names)
+    def message(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> JointTrajectory:
+        return joint_reference_points_message(samples, stamp_ns, self.robot.joint_names)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,9 +1,26 @@
 """The shell every reference stream shares: it samples a core `Trajectory` and publishes
-`reference` (trajectory_msgs/MultiDOFJointTrajectory, one point: pose, twist, acceleration).
+`reference` (trajectory_msgs/MultiDOFJointTrajectory; each point: pose, twist, acceleration).
 
-With use_sim_time it publishes one sample for every `/clock` tick, stamped at the tick,
+With use_sim_time it publishes the sample for every `/clock` tick, stamped at the tick,
 so a lockstep graph gets the reference for each state's own time. In wall time it
-publishes at `publish_rate`. The trajectory's time starts at the first sample published.
+publishes one sample at `publish_rate`. The trajectory's time starts at the first sample
+published.
+
+`points_per_message` N > 1 (sim time only) sends N ticks' samples in one message: at a tick
+t that no earlier message covers, the samples at t, t + dt, ..., t + (N-1) dt with
+time_from_start 0, dt, ..., the header stamped t; the ticks it covers publish nothing. dt
+is the spacing of the last two distinct `/clock` ticks, so it always is the sim's own step
+and needs no parameter of its own; until two ticks have come (the first tick) a message
+holds one sample. Each sample is the one a one-point message for its tick would carry (the
+same `trajectory.sample(t)` call; its time in integer ns, t + k dt, is that tick's stamp
+when the ticks are evenly spaced, as the lockstep sim's k dt_ns are). A tick that is not
+where the message said (uneven ticks, time going back) starts a new message, and a repeated
+tick (the lockstep sim resending its state) is answered again, for subscribers that came
+late, so nothing waits on a sample that was never sent. A live parameter change (a new
+trajectory) starts a new message at the next tick, whose samples replace the ones sent
+before (the controller keeps the last sample of each time; it may already have used that
+tick's earlier one). In wall time N is ignored: timer ticks are not evenly spaced, and the
+controller takes the latest sample anyway.
 """
 
 from __future__ import annotations
@@ -14,7 +31,7 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control.messages import reference_message, time_ns
+from kinematic_control.messages import reference_points_message, time_ns
 from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.time import seconds
@@ -31,6 +48,15 @@ COMMON_PARAMETERS = (
         "Samples per second in wall time (with use_sim_time: one per /clock tick).",
         minimum=0.1,
         maximum=10_000.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "points_per_message",
+        1,
+        "With use_sim_time: the samples of this many /clock ticks in each message (t, t + dt, ...); "
+        "ignored in wall time.",
+        minimum=1,
+        maximum=10_000,
         read_only=True,
     ),
 )
@@ -66,6 +92,10 @@ class ReferencePublisherNode(ConfiguredNode):
         self.origin_ns: int | None = None
         self.pending_ns: int | None = None
         self.published = 0
+        self.last_tick_ns: int | None = None
+        self.tick_period_ns: int | None = None  # the spacing of the last two distinct /clock ticks
+        self.covered: frozenset[int] = frozenset()  # the tick times the last message carried
+        self.covered_trajectory: Trajectory | None = None  # the trajectory it carried them of
         if self.get_parameter("use_sim_time").value:
             self.create_subscription(Clock, "/clock", self.on_clock, 10)
         else:
@@ -73,30 +103,43 @@ class ReferencePublisherNode(ConfiguredNode):
         self.diagnostics = Diagnostics(self, self.report)
 
     def on_clock(self, message: Clock) -> None:
-        self.publish_at(time_ns(message.clock))
+        stamp_ns = time_ns(message.clock)
+        previous, self.last_tick_ns = self.last_tick_ns, stamp_ns
+        if previous is not None and stamp_ns > previous:
+            self.tick_period_ns = stamp_ns - previous
+        if stamp_ns != previous and stamp_ns in self.covered and self.trajectory is self.covered_trajectory:
+            return  # a later tick the last message already carried, of the trajectory in use
+        self.publish_at(stamp_ns, self.parameter_values["points_per_message"])
 
     def on_timer(self) -> None:
         self.publish_at(self.get_clock().now().nanoseconds)
 
-    def publish_at(self, stamp_ns: int) -> None:
+    def publish_at(self, stamp_ns: int, points: int = 1) -> None:
+        """Publish the samples of `points` ticks from stamp_ns (one while the tick period is unknown)."""
         if self.trajectory is None:
             self.pending_ns = stamp_ns
             return
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
-        sample = self.trajectory.sample(seconds(stamp_ns - self.origin_ns))
-        self.publisher.publish(self.message(sample, stamp_ns))
+        period = self.tick_period_ns
+        offsets = [k * period for k in range(points)] if period and points > 1 else [0]
+        samples = [(offset, self.trajectory.sample(seconds(stamp_ns + offset - self.origin_ns))) for offset in offsets]
+        self.publisher.publish(self.message(samples, stamp_ns))
+        self.covered = frozenset(stamp_ns + offset for offset in offsets)
+        self.covered_trajectory = self.trajectory
         self.published += 1
 
-    def message(self, sample: PoseReference, stamp_ns: int) -> MultiDOFJointTrajectory:
+    def message(self, samples: list[tuple[int, PoseReference]], stamp_ns: int) -> MultiDOFJointTrajectory:
+        """The message of samples (time_from_start [ns], sample) after stamp_ns."""
         values = self.parameter_values
-        return reference_message(sample, stamp_ns, values["frame_id"], values["end_effector_frame"])
+        return reference_points_message(samples, stamp_ns, values["frame_id"], values["end_effector_frame"])
 
     def publish_pending(self) -> None:
         """Publish the sample a tick asked for before the trajectory was known."""
         if self.pending_ns is not None:
             stamp, self.pending_ns = self.pending_ns, None
-            self.publish_at(stamp)
+            sim_time = self.get_parameter("use_sim_time").value
+            self.publish_at(stamp, self.parameter_values["points_per_message"] if sim_time else 1)
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values = {"trajectory": repr(self.trajectory), "published": self.published}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from graph import Graph
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -18,8 +19,10 @@ from task_publishers.constant_pose import ConstantPosePublisherNode
 PUBLISHERS = {"constant_pose_publisher": ConstantPosePublisherNode, "circle_publisher": CirclePublisherNode}
 
 
-def run_lockstep_graph(graph, example):
-    """Start the three nodes for `example`, run its cycles; return q_k and r_k as the topics carried them."""
+def run_lockstep_graph(graph, example, **publisher_parameters):
+    """Start the three nodes for `example`, run its cycles; return q_k and r_k as the topics carried them.
+
+    `publisher_parameters` override the example's task publisher parameters."""
     states: dict[int, np.ndarray] = {}
     errors: list[np.ndarray] = []
     monitor = graph.node("monitor")
@@ -29,7 +32,9 @@ def run_lockstep_graph(graph, example):
     monitor.create_subscription(Float64MultiArray, "task_error", lambda m: errors.append(np.array(m.data)), 100)
     sim = graph.add(RobotSimNode, mode="lockstep", enforce_joint_limits=False, **example.sim)
     graph.add(KinematicControllerNode, use_sim_time=True, **example.controller)
-    graph.add(PUBLISHERS[example.publisher], use_sim_time=True, **example.publisher_parameters)
+    graph.add(
+        PUBLISHERS[example.publisher], use_sim_time=True, **{**example.publisher_parameters, **publisher_parameters}
+    )
     graph.spin_until(lambda: sim.sim.steps >= example.cycles, 120, f"{example.cycles} lockstep steps")
     graph.spin_until(lambda: len(states) > example.cycles, 10, "the last joint_states")
     dt_ns = sim.sim.dt_ns
@@ -44,3 +49,22 @@ def test_lockstep_graph_equals_the_core_loop(graph, name):
     positions, task_values, _ = run_lockstep_graph(graph, example)
     np.testing.assert_allclose(positions, expected.positions, rtol=0, atol=1e-9)
     np.testing.assert_allclose(task_values, expected.task_values, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["example1_linear", "example2_linear"])
+def test_several_samples_per_reference_message_change_nothing(name):
+    """points_per_message 10: one message every 10 ticks, the same run bit for bit as one sample each."""
+    example = EXAMPLES[name]
+    runs = {}
+    for points in (1, 10):  # one graph after the other, each in its own context
+        with Graph() as graph:
+            positions, task_values, _ = run_lockstep_graph(graph, example, points_per_message=points)
+            runs[points] = positions, task_values, graph.nodes[-1].published
+    (positions, task_values, messages), (positions_10, task_values_10, messages_10) = runs[1], runs[10]
+    np.testing.assert_array_equal(positions_10, positions)
+    np.testing.assert_array_equal(task_values_10, task_values)
+    expected = run_in_core(example)
+    np.testing.assert_allclose(positions_10, expected.positions, rtol=0, atol=1e-9)
+    deviation = np.max(np.abs(positions_10 - expected.positions))
+    print(f"{name}: max |q - q_core| = {deviation:.3g}; {messages} messages with 1 point, {messages_10} with 10")
+    assert messages >= example.cycles and messages_10 <= example.cycles // 10 + 3

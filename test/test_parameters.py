@@ -71,6 +71,7 @@ def test_live_changes_are_checked_and_applied_whole(graph):
         ("kinematic_controller", {"end_effector_frame": "gripper"}, "no frame 'gripper'"),
         ("kinematic_controller", {"damping": -1.0}, "damping"),
         ("circle_publisher", {"center": "[0.0, 1.0]"}, "center must be 3"),
+        ("circle_publisher", {"points_per_message": "0"}, "points_per_message out of range"),
     ],
 )
 def test_an_executable_with_a_bad_parameter_exits_with_one_line_reason(executable_name, parameters, reason):
