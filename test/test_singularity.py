@@ -446,3 +446,17 @@ def test_the_damping_measures_the_frames_motion_not_the_axis_rows_which_vanish_a
     if axes:
         assert smallest_singular_value(evaluation.jacobian) < 1e-12  # at the goal
     assert smallest_singular_value(evaluation.singularity_jacobian) > 0.05
+
+
+def test_kr5_at_q5_0_with_a_small_eps_adaptive_damping_keeps_the_accuracy_and_bounds_the_joint_speed(kr5):
+    """What adaptive damping is for: a small eps away from singularities without its joint speeds
+    at one. The same turn at the wrist singularity, 5 s: constant eps = 1e-6 ends at 3.6e-5 but
+    commands up to 90.8 rad/s (the sim clamps it to the limits, 6.5-11.5 rad/s); adaptive
+    (eps_0 = 1e-6, threshold 0.1, eps_max 0.01) ends at 4.8e-5 with a peak of 2.71 rad/s."""
+    task = PoseTask(kr5, "tool0")
+    constant = kr5_turn_at_the_wrist_singularity(kr5, KinematicControlLaw(task, LinearControl(2.0), 1e-6))
+    rule = AdaptiveDamping(1e-6, 0.1, 0.01)
+    adaptive = kr5_turn_at_the_wrist_singularity(kr5, AdaptiveDampingLaw(task, LinearControl(2.0), rule))
+    assert np.abs(constant.commands).max() > 5.0 * kr5.velocity_limit.max()
+    assert np.all(np.abs(adaptive.commands) <= kr5.velocity_limit), "the adaptive law asked beyond the limits"
+    assert errors(adaptive)[-1] < 1e-4 and errors(constant)[-1] < 1e-4, (errors(adaptive)[-1], errors(constant)[-1])
