@@ -16,6 +16,7 @@ import numpy as np
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics
 from kinematic_controller.control_law import KinematicControlLaw
+from kinematic_controller.failure_detection import RecoveringLaw
 from robot_sim.simulator import SimulatedRobot
 
 
@@ -37,18 +38,21 @@ class ClosedLoopRun:
 
 
 def run_closed_loop(
-    law: KinematicControlLaw,
+    law: KinematicControlLaw | RecoveringLaw,
     robot: SimulatedRobot,
     reference: Callable[[float], PoseReference],
     cycles: int,
 ) -> ClosedLoopRun:
-    """Run `cycles` control cycles of `law` on `robot` against `reference(t)`."""
+    """Run `cycles` control cycles of `law` on `robot` against `reference(t)` (a RecoveringLaw also gets t)."""
     kinematics = Kinematics(robot.robot)
     time, positions, task_values, commands = [], [robot.q.copy()], [], []
     for _ in range(cycles):
         t = robot.time
         kinematics.update(robot.q)  # get_configuration
-        step = law.compute(kinematics, reference(t))
+        if isinstance(law, RecoveringLaw):  # its stall detection runs on time
+            step = law.compute(kinematics, reference(t), t)
+        else:
+            step = law.compute(kinematics, reference(t))
         robot.set_velocity_command(step.command)  # set_configuration_speed
         robot.step()
         time.append(t)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from kinematic_control.closed_loop import run_closed_loop
 from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
@@ -105,22 +106,11 @@ def position_law(robot: RobotModel) -> KinematicControlLaw:
 
 
 def run(law, robot: RobotModel, q0, target, seconds: float, enforce_limits: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The core loop; a RecoveringLaw gets t. Returns t_k and ||r(q_k, t_k)||."""
+    """The core loop towards a constant target. Returns t_k and ||r(q_k, t_k)||."""
     sim = SimulatedRobot(robot, DT, np.array(q0, dtype=float), enforce_limits)
-    kinematics, reference = Kinematics(robot), PoseReference(np.array(target, dtype=float))
-    times, errors = [], []
-    for _ in range(round(seconds / DT)):
-        t = sim.time
-        kinematics.update(sim.q)
-        if isinstance(law, RecoveringLaw):
-            step = law.compute(kinematics, reference, t)
-        else:
-            step = law.compute(kinematics, reference)
-        sim.set_velocity_command(step.command)
-        sim.step()
-        times.append(t)
-        errors.append(float(np.linalg.norm(step.task_value)))
-    return np.array(times), np.array(errors)
+    reference = PoseReference(np.array(target, dtype=float))
+    history = run_closed_loop(law, sim, lambda _: reference, round(seconds / DT))
+    return history.time, np.linalg.norm(history.task_values, axis=1)
 
 
 def reached_at(times: np.ndarray, errors: np.ndarray, tolerance: float = 1e-3) -> float | None:
@@ -188,14 +178,9 @@ def test_example_1_never_stalls(name):
     sim = SimulatedRobot(robot, DT, enforce_limits=False)
     trajectory = trajectory_for(example, robot, sim.q)
     law = RecoveringLaw(law_for(example, robot), StallDetector(1.0, 0.05, 1e-3), seed=0)
-    kinematics = Kinematics(robot)
-    for _ in range(example.cycles):
-        kinematics.update(sim.q)
-        step = law.compute(kinematics, trajectory.sample(sim.time), sim.time)
-        sim.set_velocity_command(step.command)
-        sim.step()
+    history = run_closed_loop(law, sim, trajectory.sample, example.cycles)
     assert law.stall_count == 0, law.transitions
-    assert np.linalg.norm(step.task_value) < 1e-3
+    assert np.linalg.norm(history.task_values[-1]) < 1e-3
 
 
 def test_example_2_is_stalled_only_if_the_tolerance_is_below_its_tracking_error():
@@ -207,12 +192,7 @@ def test_example_2_is_stalled_only_if_the_tolerance_is_below_its_tracking_error(
         sim = SimulatedRobot(robot, DT, enforce_limits=False)
         trajectory = trajectory_for(example, robot, sim.q)
         law = RecoveringLaw(law_for(example, robot), StallDetector(1.0, 0.05, tolerance), seed=0, max_recoveries=0)
-        kinematics = Kinematics(robot)
-        for _ in range(example.cycles):
-            kinematics.update(sim.q)
-            step = law.compute(kinematics, trajectory.sample(sim.time), sim.time)
-            sim.set_velocity_command(step.command)
-            sim.step()
+        run_closed_loop(law, sim, trajectory.sample, example.cycles)
         stalls[tolerance] = law.stall_count
     assert stalls[0.03] == 0 and stalls[1e-3] >= 1, stalls
 

@@ -301,17 +301,6 @@ def stall_detector() -> StallDetector:
     return StallDetector(1.0, 0.05, 1e-3)
 
 
-def run_recovering(law: RecoveringLaw, sim: SimulatedRobot, reference: PoseReference, cycles: int) -> np.ndarray:
-    """The core loop of a RecoveringLaw (it takes t) on a constant reference; r at the last cycle."""
-    kinematics = Kinematics(sim.robot)
-    for _ in range(cycles):
-        kinematics.update(sim.q)
-        step = law.compute(kinematics, reference, sim.time)
-        sim.set_velocity_command(step.command)
-        sim.step()
-    return step.task_value
-
-
 def inward_along_the_lost_directions(robot: RobotModel, start: np.ndarray, depth: float = 0.015) -> tuple:
     """Targets for Example 3's stack at straight elbows whose error lies wholly in the lost
     directions: J_r^T r = 0 exactly, so every damped law commands u = 0 (see singularity.py).
@@ -367,7 +356,7 @@ def test_darwin_straight_elbows_error_in_the_lost_directions_stalls_every_damped
         assert np.abs(run.commands).max() < 0.01, f"{law!r}: peak |u| {np.abs(run.commands).max():.3g}"
     for seed in range(5):
         law = RecoveringLaw(AdaptiveDampingLaw(task, LinearControl(5.0), rule), stall_detector(), 0.5, 1.0, seed)
-        final = run_recovering(law, SimulatedRobot(arms, DT, start), PoseReference(midpoint), 1500)
+        final = run_closed_loop(law, SimulatedRobot(arms, DT, start), target.sample, 1500).task_values[-1]
         assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
         assert np.abs(final).max() < 1e-6, f"seed {seed}: |r| {np.linalg.norm(final):.3g} at 15 s"
 
@@ -420,7 +409,7 @@ def test_kr5_at_q5_0_error_in_the_lost_direction_stalls_the_adaptive_law_and_the
     assert np.abs(run.commands).max() < 1e-12 and errors(run)[-1] == pytest.approx(errors(run)[0], rel=1e-9)
     for seed in range(5):
         law = RecoveringLaw(AdaptiveDampingLaw(task, LinearControl(2.0), rule), stall_detector(), 0.5, 1.0, seed)
-        final = run_recovering(law, SimulatedRobot(kr5, DT), reference, 1000)
+        final = run_closed_loop(law, SimulatedRobot(kr5, DT), target.sample, 1000).task_values[-1]
         assert law.transitions[0].state == "stalled" and law.transitions[0].time == pytest.approx(1.0, abs=0.02)
         assert np.abs(final).max() < 1e-3, f"seed {seed}: max |r_i| {np.abs(final).max():.3g} at 10 s"
 
