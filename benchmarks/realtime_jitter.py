@@ -24,7 +24,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
-from benchmarks.report import render
+from benchmarks.report import render, statistics_ms
 from kinematic_control.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
@@ -70,15 +70,7 @@ class StampedSim(RobotSimNode):
 
 
 def _row(label: str, values_ns: np.ndarray, late: int | str = "") -> dict[str, Any]:
-    values = values_ns / 1e6
-    return {
-        "label": label,
-        "count": int(values.size),
-        "median_ms": float(np.median(values)),
-        "p99_ms": float(np.percentile(values, 99)),
-        "max_ms": float(values.max()),
-        "late": late,
-    }
+    return {"label": label, **statistics_ms(values_ns), "late": late}
 
 
 def run(duration: float = DURATION) -> dict[str, Any]:

@@ -61,7 +61,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
-from benchmarks.report import render, target
+from benchmarks.report import render, statistics_ms, target
 from kinematic_control.examples import EXAMPLES, law_for
 from kinematic_control.messages import reference_samples
 from kinematic_control.processes import Process, ros_args, stop
@@ -222,17 +222,7 @@ class DdsInfo:
 
 
 def _statistics(label: str, values_ns: np.ndarray, missed: int | str = "") -> dict[str, Any]:
-    values = np.asarray(values_ns, dtype=float) / 1e6
-    if values.size == 0:
-        return {"label": label, "count": 0, "missed": missed}
-    return {
-        "label": label,
-        "count": int(values.size),
-        "median_ms": float(np.median(values)),
-        "p99_ms": float(np.percentile(values, 99)),
-        "max_ms": float(values.max()),
-        "missed": missed,
-    }
+    return {"label": label, **statistics_ms(values_ns), "missed": missed}
 
 
 def _check_processes(processes: list[Process]) -> None:

@@ -29,6 +29,19 @@ def statistics_us(nanoseconds: np.ndarray) -> dict[str, float]:
     }
 
 
+def statistics_ms(nanoseconds: np.ndarray) -> dict[str, Any]:
+    """Count, median, p99 and max [ms] of intervals or latencies [ns] (count only when empty)."""
+    values = np.asarray(nanoseconds, dtype=float) / 1e6
+    if values.size == 0:
+        return {"count": 0}
+    return {
+        "count": int(values.size),
+        "median_ms": float(np.median(values)),
+        "p99_ms": float(np.percentile(values, 99)),
+        "max_ms": float(values.max()),
+    }
+
+
 @contextmanager
 def collector_off() -> Iterator[None]:
     """Collect once, freeze the survivors and keep the collector off while timing."""
