@@ -115,45 +115,32 @@ def measure_calls(label: str, call: Callable[[int], object], count: int = CALLS)
 def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
     q0 = robot.initial_positions
     wave = phase(WARMUP + max(IDEAL_STEPS, DYNAMIC_STEPS))
-    velocities = VELOCITY_AMPLITUDE * wave
-    positions = q0 + POSITION_AMPLITUDE * wave
-    rows = []
+    series = {"velocity": VELOCITY_AMPLITUDE * wave, "position": q0 + POSITION_AMPLITUDE * wave}
 
-    sim = build(robot, drives=False)
-    rows.append(
-        measure_steps(
-            "velocity (ideal): q += u dt, rnea for the effort",
-            sim,
-            lambda k, s=sim: s.set_velocity_command(velocities[k]),
-            IDEAL_STEPS,
-            None,
-        )
-    )
-    sim = build(robot, drives=False, dynamics_model=False)
-    rows.append(
-        measure_steps(
+    def streamed(label: str, interface: str, steps: int, substeps: int | None, **options: bool) -> dict[str, Any]:
+        """One interface fed series[interface][k] at step k, on a sim built with `options`."""
+        sim, commands = build(robot, **options), series[interface]
+        setter = getattr(sim, f"set_{interface}_command")
+        return measure_steps(label, sim, lambda k: setter(commands[k]), steps, substeps)
+
+    rows = [
+        streamed("velocity (ideal): q += u dt, rnea for the effort", "velocity", IDEAL_STEPS, None, drives=False),
+        streamed(
             "  same without a dynamics model (no effort reported)",
-            sim,
-            lambda k, s=sim: s.set_velocity_command(velocities[k]),
+            "velocity",
             IDEAL_STEPS,
             None,
-        )
-    )
-    sim = build(robot, drives=False)
-    rows.append(
-        measure_steps(
-            "position (ideal): q = q_d within the velocity limits",
-            sim,
-            lambda k, s=sim: s.set_position_command(positions[k]),
-            IDEAL_STEPS,
-            None,
-        )
-    )
+            drives=False,
+            dynamics_model=False,
+        ),
+        streamed("position (ideal): q = q_d within the velocity limits", "position", IDEAL_STEPS, None, drives=False),
+    ]
 
     sim = build(robot, drives=False)
     dynamics = sim.dynamics
     inertia = np.diag(dynamics.mass_matrix(q0))
     stiffness, damping = HOLD_BANDWIDTH**2 * inertia, 2.0 * HOLD_BANDWIDTH * inertia
+    positions = series["position"]
 
     def effort_command(k: int, s: SimulatedRobot = sim) -> None:
         tau = dynamics.gravity(s.q) + stiffness * (positions[k] - s.q) - damping * s.velocity
@@ -168,26 +155,9 @@ def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
             SUBSTEPS,
         )
     )
-    sim = build(robot, drives=True)
-    rows.append(
-        measure_steps(
-            f"velocity + lower_level_control drives, {SUBSTEPS} sub-steps",
-            sim,
-            lambda k, s=sim: s.set_velocity_command(velocities[k]),
-            DYNAMIC_STEPS,
-            SUBSTEPS,
-        )
-    )
-    sim = build(robot, drives=True)
-    rows.append(
-        measure_steps(
-            f"position + lower_level_control drives, {SUBSTEPS} sub-steps",
-            sim,
-            lambda k, s=sim: s.set_position_command(positions[k]),
-            DYNAMIC_STEPS,
-            SUBSTEPS,
-        )
-    )
+    for interface in ("velocity", "position"):
+        label = f"{interface} + lower_level_control drives, {SUBSTEPS} sub-steps"
+        rows.append(streamed(label, interface, DYNAMIC_STEPS, SUBSTEPS, drives=True))
     return rows
 
 
