@@ -62,24 +62,20 @@ def build_law(
     shape = (values["sharpness"], values["exponent"])
     if stack:
         if start is None and any(entry.needs_start for entry in stack):
-            ready = [entry for entry in stack if not entry.needs_start]
-            if ready:
-                make_stacked_task(robot, ready, None)  # refuse bad settings now, not at the first state
+            # refuse bad settings now, not at the first state: the whole law at a stand-in start
+            build_law(robot, values, stack, end_effector_frame, robot.initial_positions)
             return None
         task = make_stacked_task(robot, stack, start)
         control_function = stack_control_function(values["control_function"], task, stack, *shape)
     else:
-        try:
-            task = make_task(
-                robot,
-                values["task"],
-                end_effector_frame,
-                values["aligned_axis"],
-                values["position_components"],
-                values["aligned_axes"],
-            )
-        except RobotModelError as error:
-            raise ValueError(str(error)) from error
+        task = make_task(  # a RobotModelError is a ValueError
+            robot,
+            values["task"],
+            end_effector_frame,
+            values["aligned_axis"],
+            values["position_components"],
+            values["aligned_axes"],
+        )
         control_function = make_control_function(
             values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
         )

@@ -241,10 +241,14 @@ class KinematicControllerNode(ConfiguredNode):
         self.base_frame = self.robot.base_frame
         self.stack_settings = task_settings(values)
         self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
-        self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, self.start_positions)
-        self.recovery = build_recovery(values, self.law)
+        self.build_law(values)
         self.supervisor = build_supervisor(self.robot, values, self.end_effector_frame)
         self.output = build_output(self.robot, values, getattr(self, "output", None))
+
+    def build_law(self, values: dict[str, Any]) -> None:
+        """The law and its recovery; no law yet while a task waits for the first state's q."""
+        self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, self.start_positions)
+        self.recovery = build_recovery(values, self.law)
 
     # Inputs ------------------------------------------------------------------------------
     def _refuse(self, topic: str, reason: str) -> None:
@@ -339,10 +343,8 @@ class KinematicControllerNode(ConfiguredNode):
             return
         if self.start_positions is None:
             self.start_positions = q
-        if self.law is None:  # a task takes its offset from this first state
-            values = self.parameter_values
-            self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, q)
-            self.recovery = build_recovery(values, self.law)
+        if self.law is None:  # a task takes its offset from this first state (start_positions)
+            self.build_law(self.parameter_values)
             self.get_logger().info(f"{self.law!r}")
         self.kinematics.update(q)
         try:

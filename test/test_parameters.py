@@ -115,6 +115,15 @@ def test_a_task_stack_is_configured_per_task_and_bad_entries_are_refused_by_name
             context=graph.context,
             parameter_overrides=parameters(tasks=["ball"], **{"ball.type": "midpoint", "ball.frames": ["tool0"]}),
         )
+    # a relative task that takes its offset from the first state is checked before that state
+    for frames, reason in ((["tool0"], "two frames"), (["tool0", "no_such_frame"], "no_such_frame")):
+        with pytest.raises(ValueError, match=reason):
+            KinematicControllerNode(
+                context=graph.context,
+                parameter_overrides=parameters(
+                    tasks=["apart"], **{"apart.type": "relative_position", "apart.frames": frames}
+                ),
+            )
 
 
 def test_partial_pose_keeps_the_chosen_rows(graph):
