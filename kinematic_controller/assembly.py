@@ -26,7 +26,7 @@ from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
 from kinematic_controller.joint_control import ComputedTorqueControl
 from kinematic_controller.outputs import EffortOutput, Output, PositionOutput, VelocityOutput
 from kinematic_controller.priorities import JointCentring, LimitDistance, Manipulability, PrioritizedControlLaw
-from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
+from kinematic_controller.singularity import AdaptiveDamping, damped_law
 from kinematic_controller.supervision import Sphere, Supervisor
 from kinematic_controller.tasks import Task
 from robot_sim.dynamics import RigidBodyDynamics
@@ -93,9 +93,7 @@ def _law_kind(
         raise ValueError("damping 0 needs singularity_robust (with damping_max > 0): the solve fails at a singularity")
     objective = values["secondary_objective"]
     if objective == "none":
-        if isinstance(damping, AdaptiveDamping):
-            return AdaptiveDampingLaw(task, control_function, damping)
-        return KinematicControlLaw(task, control_function, damping)
+        return damped_law(task, control_function, damping)
     gain = values["secondary_gain"]
     objectives = {
         "joint_centring": lambda: JointCentring(robot, gain),

@@ -86,7 +86,11 @@ class KinematicControlLaw:
     def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
         """u = J_r^{+(eps)} (F(r) - dr/dt) for one evaluation of the task."""
         rate = self.control_function(evaluation.value) - evaluation.feedforward
-        return damped_pinv_solve(evaluation.jacobian, rate, self.damping)
+        return damped_pinv_solve(evaluation.jacobian, rate, self.damping_for(evaluation))
+
+    def damping_for(self, evaluation: TaskEvaluation) -> float:
+        """eps for this evaluation: the constant `damping` (laws that adapt eps override this)."""
+        return self.damping
 
     @property
     def singularity(self) -> SingularityDiagnostics | None:

@@ -51,7 +51,7 @@ from kinematic_controller.control_law import (
     KinematicControlLaw,
     SingularityDiagnostics,
 )
-from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
+from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw, damped_law
 from kinematic_controller.tasks import Task, TaskEvaluation
 
 
@@ -70,22 +70,6 @@ def row_space_basis(matrix: np.ndarray, rank_tolerance: float | None = None) -> 
         return np.zeros((matrix.shape[1], 0))
     rank = int(np.count_nonzero(singular_values > rank_tolerance * singular_values[0]))
     return vt[:rank].T
-
-
-def null_space_projector(matrix: np.ndarray, rank_tolerance: float | None = None) -> np.ndarray:
-    """N = I - A^+ A = I - V_r V_r^T (n, n), the orthogonal projector onto the null space of A.
-
-    A^+ is the undamped (Moore-Penrose) pseudoinverse, computed from the SVD with the rank
-    tolerance of `row_space_basis`, so N is exact where A is rank-deficient too.
-    """
-    basis = row_space_basis(matrix, rank_tolerance)
-    return np.eye(matrix.shape[1]) - basis @ basis.T
-
-
-def project_onto_null_space(matrix: np.ndarray, vector: np.ndarray, rank_tolerance: float | None = None) -> np.ndarray:
-    """N v = v - V_r (V_r^T v), without forming N."""
-    basis = row_space_basis(matrix, rank_tolerance)
-    return vector - basis @ (basis.T @ vector)
 
 
 class SecondaryObjective(ABC):
@@ -239,6 +223,7 @@ class Manipulability(SecondaryObjective):
                 f"the {part} Jacobian of '{frame}' has {rows} rows and {robot.name} {robot.nq} joints: "
                 "det(J J^T) would be 0 everywhere"
             )
+        self._others = ~np.eye(rows, dtype=bool)
         self._model = robot.model
         self._data = robot.model.createData()
         self._unit_velocities = np.eye(robot.nq)
@@ -259,8 +244,8 @@ class Manipulability(SecondaryObjective):
 
     def gradient(self, kinematics: Kinematics) -> np.ndarray:
         u, sigma, vt = np.linalg.svd(kinematics.jacobian(self.frame_id)[self._rows], full_matrices=False)
-        # prod_{j != i} sigma_j without dividing by sigma_i (which may be 0)
-        others = np.array([np.prod(np.delete(sigma, i)) for i in range(sigma.size)])
+        # prod_{j != i} sigma_j without dividing by sigma_i (which may be 0): row i masks out sigma_i
+        others = np.prod(np.where(self._others, sigma, 1.0), axis=1)
         derivatives = self.jacobian_derivatives(kinematics.q)  # (n, rows, n)
         # u_i^T (dJ/dq_k) v_i for all i, k
         sensitivities = np.einsum("ri,krc,ic->ki", u, derivatives, vt)
@@ -322,10 +307,7 @@ class PrioritizedControlLaw(KinematicControlLaw):
         damping: float | AdaptiveDamping = DEFAULT_DAMPING,
         rank_tolerance: float | None = None,
     ) -> None:
-        if isinstance(damping, AdaptiveDamping):
-            self.main: KinematicControlLaw = AdaptiveDampingLaw(task, control_function, damping)
-        else:
-            self.main = KinematicControlLaw(task, control_function, damping)
+        self.main = damped_law(task, control_function, damping)
         self.task, self.control_function, self.damping = task, control_function, self.main.damping
         self.objectives = (objectives,) if isinstance(objectives, SecondaryObjective) else tuple(objectives)
         if not self.objectives:

@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinematic_controller.control_functions import ControlFunction
-from kinematic_controller.control_law import KinematicControlLaw, SingularityDiagnostics, damped_pinv_solve
+from kinematic_controller.control_law import KinematicControlLaw, SingularityDiagnostics
 from kinematic_controller.tasks import Task, TaskEvaluation
 
 
@@ -91,8 +91,8 @@ class AdaptiveDamping:
 class AdaptiveDampingLaw(KinematicControlLaw):
     """u = J_r^{+(eps(sigma_min))} (F(r) - dr/dt): the notes' law with `AdaptiveDamping`'s eps.
 
-    The same `compute(kinematics, reference) -> ControlStep` and `task_command(evaluation)` as
-    `KinematicControlLaw`, and the same damped solve (`damped_pinv_solve`), so with
+    `KinematicControlLaw` with its eps chosen per evaluation (`damping_for`): the same damped
+    solve (`damped_pinv_solve`), so with
     sigma_min >= threshold the command is the constant-eps law's with eps = eps_0, bit for
     bit. `singularity` holds the latest `SingularityDiagnostics` (sigma_min and eps used);
     `damping` is eps_0.
@@ -110,10 +110,9 @@ class AdaptiveDampingLaw(KinematicControlLaw):
         self.adaptive_damping = damping
         self.last: SingularityDiagnostics | None = None
 
-    def task_command(self, evaluation: TaskEvaluation) -> np.ndarray:
-        rate = self.control_function(evaluation.value) - evaluation.feedforward
+    def damping_for(self, evaluation: TaskEvaluation) -> float:
         self.last = self.adaptive_damping.for_jacobian(evaluation.singularity_jacobian)
-        return damped_pinv_solve(evaluation.jacobian, rate, self.last.damping)
+        return self.last.damping
 
     @property
     def singularity(self) -> SingularityDiagnostics | None:
@@ -121,3 +120,10 @@ class AdaptiveDampingLaw(KinematicControlLaw):
 
     def __repr__(self) -> str:
         return f"AdaptiveDampingLaw({self.task!r}, {self.control_function!r}, {self.adaptive_damping!r})"
+
+
+def damped_law(task: Task, control_function: ControlFunction, damping: float | AdaptiveDamping) -> KinematicControlLaw:
+    """The single-task law: constant eps (`KinematicControlLaw`) or an `AdaptiveDamping` rule."""
+    if isinstance(damping, AdaptiveDamping):
+        return AdaptiveDampingLaw(task, control_function, damping)
+    return KinematicControlLaw(task, control_function, damping)

@@ -18,8 +18,7 @@ from kinematic_controller.priorities import (
     Manipulability,
     PrioritizedControlLaw,
     SecondaryObjective,
-    null_space_projector,
-    project_onto_null_space,
+    row_space_basis,
 )
 from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
 from kinematic_controller.tasks import PoseTask
@@ -117,6 +116,12 @@ def test_projected_term_has_no_task_space_component_and_the_main_term_is_the_sin
     assert law.last.null_space_dimension == 6 - law.task.dimension
 
 
+def null_space_projector(matrix: np.ndarray, rank_tolerance: float | None = None) -> np.ndarray:
+    """N = I - V_r V_r^T from the law's row-space basis: the projector PrioritizedControlLaw applies."""
+    basis = row_space_basis(matrix, rank_tolerance)
+    return np.eye(matrix.shape[1]) - basis @ basis.T
+
+
 def test_damped_projector_would_leak_into_the_task_near_a_singularity(kr5):
     """N_eps = I - J^{+(eps)} J gives |J N_eps| = max_i sigma_i eps / (sigma_i^2 + eps): near the
     elbow singularity (sigma_min = 0.041, about sqrt(eps)) that is 0.015 of u_0, against 1e-16."""
@@ -129,8 +134,6 @@ def test_damped_projector_would_leak_into_the_task_near_a_singularity(kr5):
     assert damped_leak == pytest.approx(np.max(sigma * EPS / (sigma**2 + EPS)), rel=1e-6)
     assert damped_leak > 0.01, f"|J N_eps| = {damped_leak:.3g}"
     assert np.linalg.norm(jacobian @ null_space_projector(jacobian), 2) < 1e-15
-    u_0 = JointCentring(kr5, 1.0).velocity(kinematics)
-    np.testing.assert_allclose(project_onto_null_space(jacobian, u_0), null_space_projector(jacobian) @ u_0, atol=1e-15)
 
 
 def test_projector_is_exact_on_rank_deficient_matrices_and_drops_singular_values_below_the_tolerance():
