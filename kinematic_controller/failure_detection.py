@@ -24,6 +24,7 @@ good run as the law trades one component against another.
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -31,6 +32,9 @@ import numpy as np
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics
 from kinematic_controller.control_law import ControlStep, KinematicControlLaw
+
+#: How many state changes a RecoveringLaw remembers (a long run must not grow without bound).
+TRANSITIONS_KEPT = 1000
 
 State = Literal["tracking", "stalled", "recovering"]
 
@@ -162,7 +166,7 @@ class RecoveringLaw:
         state: 'tracking', 'stalled' or 'recovering'.
         stall_count: times the detector fired.
         recovery_count: random motions completed.
-        transitions: every change of state, in order.
+        transitions: the changes of state, in order (the latest TRANSITIONS_KEPT).
     """
 
     def __init__(
@@ -187,7 +191,7 @@ class RecoveringLaw:
         self.state: State = "tracking"
         self.stall_count = 0
         self.recovery_count = 0
-        self.transitions: list[Transition] = []
+        self.transitions: deque[Transition] = deque(maxlen=TRANSITIONS_KEPT)
         self._motion_start = 0.0
         self._motion_speed = np.zeros(0)  # a * d
         self._motion_pending = False  # stalled, the motion starts with the next cycle
@@ -206,6 +210,7 @@ class RecoveringLaw:
                 self._enter("recovering", t, r)
             elif not self.detector.update(t, r):  # recoveries spent, but the law is progressing again
                 self._enter("tracking", t, r)
+                return step  # the detector has this sample (updating again would change nothing)
         if self.state == "recovering":
             return ControlStep(self._motion(t), r)
         if self.state == "tracking" and self.detector.update(t, r):

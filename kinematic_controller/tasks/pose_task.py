@@ -50,7 +50,8 @@ class PoseTask(Task):
         self.frame_id = robot.frame_id(frame)
         rows = [AXES.index(c) for c in position_components]
         self._position_indices = rows
-        self._position_rows = slice(0, 3) if rows == [0, 1, 2] else rows  # a slice reads without copying
+        self._all_positions = rows == [0, 1, 2]
+        self._position_rows = slice(0, 3) if self._all_positions else rows  # a slice reads without copying
         self._axis_columns = [AXES.index(c) for c in aligned_axes]
         self.component_names = tuple(f"position_{c}" for c in position_components) + tuple(
             f"axis_{c}" for c in aligned_axes
@@ -78,7 +79,7 @@ class PoseTask(Task):
                 feedforward.append(-(w1 * c1 + w2 * c2 + w3 * c3))
             rows.append(np.array(crosses) @ jacobian[3:])  # a_d^T S(a_e) J_w = (a_d x a_e)^T J_w
             # J_m: the position rows and the whole J_w, which the axis rows map by (a_d x a_e)^T
-            motion = jacobian if self._position_indices == [0, 1, 2] else np.concatenate([rows[0], jacobian[3:]])
+            motion = jacobian if self._all_positions else np.concatenate([rows[0], jacobian[3:]])
             return TaskEvaluation(np.array(value), np.concatenate(rows), np.array(feedforward), motion)
         return TaskEvaluation(np.array(value), np.concatenate(rows), np.array(feedforward))
 
