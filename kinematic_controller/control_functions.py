@@ -28,7 +28,7 @@ class LinearControl(ControlFunction):
     """
 
     def __init__(self, gain: float | np.ndarray) -> None:
-        self.gain = _positive("gain", gain)
+        self.gain = positive("gain", gain)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         return -self.gain * r
@@ -52,8 +52,8 @@ class SaturatedLinearControl(ControlFunction):
     """
 
     def __init__(self, saturation: float | np.ndarray, tolerance: float | np.ndarray) -> None:
-        self.saturation = _positive("saturation", saturation)
-        self.tolerance = _positive("tolerance", tolerance)
+        self.saturation = positive("saturation", saturation)
+        self.tolerance = positive("tolerance", tolerance)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         return -self.saturation * np.clip(r / self.tolerance, -1.0, 1.0)
@@ -74,8 +74,8 @@ class ArctanControl(ControlFunction):
     """
 
     def __init__(self, gain: float | np.ndarray, sharpness: float | np.ndarray) -> None:
-        self.gain = _positive("gain", gain)
-        self.sharpness = _positive("sharpness", sharpness)
+        self.gain = positive("gain", gain)
+        self.sharpness = positive("sharpness", sharpness)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         return -self.gain * np.arctan(self.sharpness * r)
@@ -101,8 +101,8 @@ class PowerControl(ControlFunction):
     """
 
     def __init__(self, gain: float | np.ndarray, exponent: float | np.ndarray) -> None:
-        self.gain = _positive("gain", gain)
-        self.exponent = _positive("exponent", exponent)
+        self.gain = positive("gain", gain)
+        self.exponent = positive("exponent", exponent)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         # sign(w) |w|^n rather than |w|^(n-1) w: the latter is 0 * inf = nan at w = 0 for n < 1.
@@ -112,8 +112,9 @@ class PowerControl(ControlFunction):
         return f"PowerControl(gain={self.gain}, exponent={self.exponent})"
 
 
-def _positive(name: str, value: float | np.ndarray) -> float | np.ndarray:
+def positive(name: str, value: float | np.ndarray) -> float | np.ndarray:
+    """value as a float (or float array), or ValueError naming it unless finite and > 0 (a bool is refused)."""
     array = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(array)) or np.any(array <= 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value}")
+    if isinstance(value, bool) or not np.all(np.isfinite(array)) or np.any(array <= 0.0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return float(array) if array.ndim == 0 else array

@@ -31,18 +31,13 @@ import numpy as np
 
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics
+from kinematic_controller.control_functions import positive
 from kinematic_controller.control_law import ControlStep, KinematicControlLaw
 
 #: How many state changes a RecoveringLaw remembers (a long run must not grow without bound).
 TRANSITIONS_KEPT = 1000
 
 State = Literal["tracking", "stalled", "recovering"]
-
-
-def _positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return float(value)
 
 
 class StallDetector:
@@ -73,11 +68,11 @@ class StallDetector:
     """
 
     def __init__(self, window: float = 1.0, min_decrease: float = 0.05, tolerance: float = 1e-3) -> None:
-        self.window = _positive("window", window)
+        self.window = positive("window", window)
         if isinstance(min_decrease, bool) or not np.isfinite(min_decrease) or not 0.0 < min_decrease < 1.0:
             raise ValueError(f"min_decrease must be in (0, 1), got {min_decrease!r}")
         self.min_decrease = float(min_decrease)
-        self.tolerance = _positive("tolerance", tolerance)
+        self.tolerance = positive("tolerance", tolerance)
         self.error = math.nan  # ||r|| at the last sample
         self.stalled = False
         self._mark_time: float | None = None
@@ -180,8 +175,8 @@ class RecoveringLaw:
     ) -> None:
         self.law = law
         self.detector = detector
-        self.motion_duration = _positive("motion_duration", motion_duration)
-        self.amplitude = _positive("amplitude", amplitude)
+        self.motion_duration = positive("motion_duration", motion_duration)
+        self.amplitude = positive("amplitude", amplitude)
         if max_recoveries is not None and (
             isinstance(max_recoveries, bool) or not isinstance(max_recoveries, int) or max_recoveries < 0
         ):

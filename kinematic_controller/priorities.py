@@ -44,7 +44,7 @@ import pinocchio as pin
 from kinematic_control.manipulability import JACOBIAN_PARTS, yoshikawa
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import ControlFunction
+from kinematic_controller.control_functions import ControlFunction, positive
 from kinematic_controller.control_law import (
     DEFAULT_DAMPING,
     ControlStep,
@@ -94,12 +94,6 @@ class SecondaryObjective(ABC):
         """u_0(q) [rad/s or m/s], shape (n,): gain times the gradient, signed to improve the measure."""
 
 
-def _positive_gain(gain: float) -> float:
-    if not np.isfinite(gain) or gain <= 0.0:
-        raise ValueError(f"gain must be finite and > 0, got {gain}")
-    return float(gain)
-
-
 def _finite_ranges(robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lower, upper, mask) with mask True for joints whose range is finite and positive."""
     lower, upper = robot.lower, robot.upper
@@ -125,7 +119,7 @@ class JointCentring(SecondaryObjective):
     """
 
     def __init__(self, robot: RobotModel, gain: float) -> None:
-        self.gain = _positive_gain(gain)
+        self.gain = positive("gain", gain)
         lower, upper, self._mask = _finite_ranges(robot)
         self.centre = 0.5 * (lower + upper)
         self._inverse_square_half_range = np.where(self._mask, 1.0 / (0.5 * (upper - lower)) ** 2, 0.0)
@@ -162,7 +156,7 @@ class LimitDistance(SecondaryObjective):
     """
 
     def __init__(self, robot: RobotModel, gain: float) -> None:
-        self.gain = _positive_gain(gain)
+        self.gain = positive("gain", gain)
         self.lower, self.upper, self._mask = _finite_ranges(robot)
         self._range = self.upper - self.lower
         self._floor = 1e-6 * self._range
@@ -214,7 +208,7 @@ class Manipulability(SecondaryObjective):
     def __init__(self, robot: RobotModel, frame: str, gain: float, part: str = "linear") -> None:
         if part not in JACOBIAN_PARTS:
             raise ValueError(f"part must be one of {', '.join(JACOBIAN_PARTS)}, got '{part}'")
-        self.gain = _positive_gain(gain)
+        self.gain = positive("gain", gain)
         self.frame, self.frame_id, self.part = frame, robot.frame_id(frame), part
         self._rows = JACOBIAN_PARTS[part]
         rows = self._rows.stop - self._rows.start
