@@ -31,19 +31,16 @@ import rclpy
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
-from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
 
 from kinematic_control.bag_record import message_class
-from kinematic_control.bag_repair import BAG_DATA_ERRORS
+from kinematic_control.bags import QUEUE_DEPTH, BagReadError, open_bag
 from kinematic_control.messages import time_msg
 from kinematic_control.node_support import ConfiguredNode, ParameterSpec, run_node
 
 CLOCK_TOPIC = "/clock"
-QUEUE_DEPTH = 1000
 
 PARAMETERS = (
     ParameterSpec("bag", "", "Path of the bag (its directory).", read_only=True),
@@ -93,34 +90,17 @@ class BagMessage:
     time_ns: int  # the bag's timestamp
 
 
-class BagReadError(ValueError):
-    """A bag rosbags cannot read, in one line, with the way out."""
-
-    def __init__(self, path: str | Path, error: BaseException) -> None:
-        text = " ".join(str(error).split()) or type(error).__name__
-        super().__init__(f"cannot read the bag {path}: {text} (bag_repair <bag> <new bag> recovers what is readable)")
-
-
-def _typestore() -> Any:
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
 def bag_messages(path: str | Path, topics: Sequence[str] = (), start_ns: int | None = None) -> Iterator[BagMessage]:
     """The bag's messages in time order, of `topics` only if given (absolute names), from start_ns on.
 
     Raises BagReadError (one line) for a broken bag, when opening it or where its data breaks.
     """
-    try:
-        with AnyReader([Path(path)], default_typestore=_typestore()) as reader:
-            connections = [c for c in reader.connections if not topics or c.topic in topics]
-            if not connections:
-                return
-            for connection, stamp, data in reader.messages(connections=connections, start=start_ns):
-                yield BagMessage(connection.topic, connection.msgtype, bytes(data), stamp)
-    except BagReadError:
-        raise
-    except BAG_DATA_ERRORS as error:
-        raise BagReadError(path, error) from error
+    with open_bag(path) as reader:
+        connections = [c for c in reader.connections if not topics or c.topic in topics]
+        if not connections:
+            return
+        for connection, stamp, data in reader.messages(connections, start_ns):
+            yield BagMessage(connection.topic, connection.msgtype, bytes(data), stamp)
 
 
 def replay_qos(offered: Sequence[Any]) -> QoSProfile:
@@ -145,12 +125,9 @@ class BagPlayer(ConfiguredNode):
         super().__init__("bag_play", PARAMETERS, **kwargs)
         values = self.parameter_values
         self.path = Path(values["bag"])
-        try:
-            with AnyReader([self.path], default_typestore=_typestore()) as reader:
-                connections = list(reader.connections)
-                self.start_ns, self.end_ns = reader.start_time, reader.end_time
-        except BAG_DATA_ERRORS as error:
-            raise BagReadError(self.path, error) from error
+        with open_bag(self.path) as reader:
+            connections = list(reader.connections)
+            self.start_ns, self.end_ns = reader.start_time, reader.end_time
         wanted = {self.resolve_topic_name(t) for t in values["topics"]}
         self.clock_publisher: Publisher | None = None
         if values["clock"]:

@@ -35,9 +35,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
-from rosbags.typesys import Stores, get_typestore
+from rosbags.rosbag2 import Writer, WriterError
 
+from kinematic_control.bags import QUEUE_DEPTH, STORAGE_PLUGINS, jazzy_typestore
 from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, run_node
 
 DEFAULT_TOPICS = [
@@ -81,9 +81,6 @@ PARAMETERS = (
         read_only=True,
     ),
 )
-
-STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
-QUEUE_DEPTH = 1000  # deep enough for a burst while the writer is busy
 
 
 def message_class(type_name: str) -> type:
@@ -135,7 +132,7 @@ class BagRecorder(ConfiguredNode):
         self.writer: Writer | None = None
         super().__init__("bag_record", PARAMETERS, **kwargs)
         values = self.parameter_values
-        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.typestore = jazzy_typestore()
         self.wanted = {self.resolve_topic_name(topic) for topic in values["topics"]}
         self.connections: dict[str, Connection] = {}
         self.subscribed: dict[str, Subscription] = {}

@@ -28,27 +28,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rosbags.highlevel import AnyReaderError
-from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import Writer, WriterError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.rosbag2.storage_mcap import decompress, get_qos
-from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
+from kinematic_control.bags import STORAGE_PLUGINS, jazzy_typestore
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
 KNOWN_OPS = set(range(0x01, 0x11))
-# What rosbags' readers raise on a broken bag (cut short, garbage, unknown definitions, no metadata.yaml).
-BAG_DATA_ERRORS = (
-    AnyReaderError,
-    ReaderError,
-    OSError,
-    ValueError,
-    KeyError,
-    IndexError,
-    ArithmeticError,
-    struct.error,
-)
-STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 
 
 class BagRepairError(Exception):
@@ -260,7 +249,7 @@ def repair(bag: str | Path, output: str | Path, storage: str = "mcap") -> Repair
             scan = scan_mcap(source)
         except OSError as error:
             raise BagRepairError(f"cannot read {source}: {error}") from error
-    typestore = get_typestore(Stores.ROS2_JAZZY)
+    typestore = jazzy_typestore()
     unusable: dict[int, str] = {}
     for tid, topic in scan.topics.items():
         why = _register(typestore, topic)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from kinematic_control import meshcat_server
-from kinematic_control.bag_repair import BAG_DATA_ERRORS
+from kinematic_control.bags import BagReadError
 from kinematic_control.plot_run import PlotRunError, Run, read_bag
 from kinematic_control.robot_model import RobotModel, RobotModelError
 from kinematic_control.scene import RecordedRun, RobotScene, SceneRecorder, export_run
@@ -63,10 +63,8 @@ def load(bag: str | Path, robot: RobotModel | None = None) -> tuple[RobotModel, 
     """The robot (`robot` if given, else the bag's robot_description) and the run of a bag."""
     try:
         run = read_bag(bag)
-    except PlotRunError as error:
+    except (PlotRunError, BagReadError) as error:
         raise BagViewError(str(error)) from error
-    except BAG_DATA_ERRORS as error:
-        raise BagViewError(f"cannot read the bag {bag}: {error} (bag_repair recovers what is readable)") from error
     if robot is None and run.urdf is not None:
         try:
             robot = RobotModel(run.urdf)

@@ -39,10 +39,8 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
 
-from kinematic_control.bag_repair import BAG_DATA_ERRORS
+from kinematic_control.bags import BagReadError, open_bag
 from kinematic_control.pose_reference import PoseReference
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
@@ -217,7 +215,7 @@ def read_bag(bag_path: str | Path) -> Run:
     if not path.exists():
         raise PlotRunError(f"{path} does not exist")
     run = Run()
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    with open_bag(path) as reader:
         by_name: dict[str, list] = {}
         for connection in reader.connections:
             by_name.setdefault(connection.topic.rsplit("/", 1)[-1], []).append(connection)
@@ -247,7 +245,7 @@ def read_bag(bag_path: str | Path) -> Run:
         references: list[tuple[int, PoseReference]] = []
         targets: list[list[float]] = []
         selected = [c for c in reader.connections if c.id in wanted]
-        for connection, stamp, data in reader.messages(connections=selected):
+        for connection, stamp, data in reader.messages(selected):
             topic = wanted[connection.id]
             message = reader.deserialize(data, connection.msgtype)
             if topic in rows:
@@ -600,10 +598,8 @@ def plot_run(bag_path: str | Path, output_png: str | Path) -> RunSummary:
     """
     try:
         run = read_bag(bag_path)
-    except BAG_DATA_ERRORS as error:  # a broken bag: cut short, garbage, unknown definitions
-        raise PlotRunError(
-            f"cannot read the bag {bag_path}: {error} (bag_repair <bag> <new bag> recovers what is readable)"
-        ) from error
+    except BagReadError as error:  # a broken bag: cut short, garbage, unknown definitions
+        raise PlotRunError(str(error)) from error
     summary = summarize(bag_path, run.errors, run.commands, run)
     paths = figure_paths(output_png)
     robot = None
