@@ -89,7 +89,7 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
         raise CommandRejected(f"{what} is not a list of numbers: {error}") from error
     if vector.ndim != 1 or vector.size != size:
         raise CommandRejected(f"{what} has {vector.size} values, the robot has {size} joints")
-    if not np.all(np.isfinite(vector)):
+    if not np.isfinite(vector).all():
         bad = [i for i, value in enumerate(vector) if not np.isfinite(value)]
         raise CommandRejected(f"{what} has non-finite values at joints {bad}")
     return vector
@@ -153,6 +153,13 @@ class SimulatedRobot:
         self._effort_command = np.zeros(robot.nq)
         self._hold_positions = self.q.copy()
         self._pose_solution: tuple[PoseReference, np.ndarray] | None = None
+        # The bounds the hot path clamps to, built once (np.minimum(np.maximum(x, lower), upper)
+        # is np.clip to the bit, NaN and signed zeros included, at a third of its cost).
+        self._velocity_lower = -robot.velocity_limit
+        self._step_upper = robot.velocity_limit * self.dt  # the position interface's reach in one dt
+        self._step_lower = -self._step_upper
+        self._effort_lower = -robot.effort_limit
+        self._effort_torque = self._effort_clamp(self._effort_command)
 
     # Time --------------------------------------------------------------------------------
     @property
@@ -176,10 +183,14 @@ class SimulatedRobot:
 
     def _clamped(self, interface: Interface, command: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """command within [lower, upper]; a command that needed clamping is counted."""
-        if np.any((command < lower) | (command > upper)):
+        if ((command < lower) | (command > upper)).any():
             self.counters[interface].clamped += 1
-            return np.clip(command, lower, upper)
+            return np.minimum(np.maximum(command, lower), upper)
         return command
+
+    def _effort_clamp(self, tau: np.ndarray) -> np.ndarray:
+        """tau within the effort limits (what every sub-step applies)."""
+        return np.minimum(np.maximum(tau, self._effort_lower), self.robot.effort_limit)
 
     def _select(self, interface: Interface) -> None:
         """Make `interface` the active one; the state is continuous, so nothing jumps."""
@@ -194,7 +205,7 @@ class SimulatedRobot:
         and changes nothing."""
         command = self._take(Interface.VELOCITY, values, "velocity command")
         if self.enforce_limits:
-            command = self._clamped(Interface.VELOCITY, command, -self.robot.velocity_limit, self.robot.velocity_limit)
+            command = self._clamped(Interface.VELOCITY, command, self._velocity_lower, self.robot.velocity_limit)
         self._select(Interface.VELOCITY)
         self._velocity_command = command
         if self.drives is not None:
@@ -219,9 +230,10 @@ class SimulatedRobot:
             self.counters[Interface.EFFORT].rejected += 1
             raise CommandRejected("this sim has no dynamics model: effort commands need one")
         command = self._take(Interface.EFFORT, values, "effort command")
-        command = self._clamped(Interface.EFFORT, command, -self.robot.effort_limit, self.robot.effort_limit)
+        command = self._clamped(Interface.EFFORT, command, self._effort_lower, self.robot.effort_limit)
         self._select(Interface.EFFORT)
         self._effort_command = command
+        self._effort_torque = self._effort_clamp(command)  # the sub-steps' tau, clamped once per command
 
     def set_pose_command(self, target: PoseReference) -> np.ndarray:
         """Solve IK for the end-effector pose and go there through the position interface.
@@ -264,8 +276,10 @@ class SimulatedRobot:
         """Advance one dt on the active interface, then t <- t + dt."""
         q_before = self.q
         if self.interface is Interface.EFFORT:
-            command = self._effort_command
-            self._integrate_dynamics(self._hold_torque if self.holding else lambda q, qd: command)
+            if self.holding:
+                self._integrate_dynamics(self._hold_torque)
+            else:
+                self._integrate_dynamics(constant_torque=self._effort_torque)
         elif self.drives is not None:
             self._integrate_dynamics(self.drives.torque)  # sampled at every sub-step
         elif self.interface is Interface.VELOCITY:
@@ -273,8 +287,7 @@ class SimulatedRobot:
         else:  # position and pose: q = q_d, at most at the velocity limits
             step = self._position_target - q_before
             if self.enforce_limits:
-                reach = self.robot.velocity_limit * self.dt
-                step = np.clip(step, -reach, reach)
+                step = np.minimum(np.maximum(step, self._step_lower), self._step_upper)
             self._move(step / self.dt, q_before + step)
         self.steps += 1
 
@@ -285,24 +298,27 @@ class SimulatedRobot:
         if q_next is None:
             q_next = self.q + velocity * self.dt
         if self.enforce_limits:
-            clamped = np.clip(q_next, self.robot.lower, self.robot.upper)
-            if np.any(clamped != q_next):
-                velocity = np.where(clamped != q_next, (clamped - self.q) / self.dt, velocity)
+            clamped = np.minimum(np.maximum(q_next, self.robot.lower), self.robot.upper)
+            stopped = clamped != q_next
+            if stopped.any():
+                velocity = np.where(stopped, (clamped - self.q) / self.dt, velocity)
                 q_next = clamped
         if self.dynamics is not None:
             self.effort = self.dynamics.inverse_dynamics(q_next, velocity, (velocity - self.velocity) / self.dt)
         self.q, self.velocity = q_next, velocity
 
-    def _integrate_dynamics(self, torque_of) -> None:
+    def _integrate_dynamics(self, torque_of=None, constant_torque: np.ndarray | None = None) -> None:
         """Sub-steps of the rigid-body dynamics with tau = torque_of(q, qd) at each, clamped to
-        the effort limits; positions and velocities kept within their limits."""
+        the effort limits, or tau = constant_torque (already clamped) at every one; positions
+        and velocities kept within their limits."""
         dynamics = self.dynamics
         substeps = dynamics.substeps
         h = self.dt / substeps
         q, qd = self.q, self.velocity
-        limit = self.robot.effort_limit
+        tau = constant_torque
         for _ in range(substeps):
-            tau = np.clip(torque_of(q, qd), -limit, limit)
+            if torque_of is not None:
+                tau = self._effort_clamp(torque_of(q, qd))
             q, qd = dynamics.substep(q, qd, tau, h)
             if self.enforce_limits:
                 q, qd = self._within_limits(q, qd)
