@@ -26,7 +26,7 @@ import numpy as np
 
 from kinematic_control import meshcat_server
 from kinematic_control.bags import BagReadError
-from kinematic_control.plot_run import PlotRunError, Run, read_bag
+from kinematic_control.plot_run import MissingJoints, PlotRunError, Run, read_bag
 from kinematic_control.robot_model import RobotModel, RobotModelError
 from kinematic_control.scene import RecordedRun, RobotScene, SceneRecorder, export_run
 
@@ -40,10 +40,10 @@ def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
     joints = run.joints
     if joints is None:
         raise BagViewError("the bag has no joint_states")
-    index = {name: i for i, name in enumerate(joints.names)}
-    missing = [name for name in robot.joint_names if name not in index]
-    if missing:
-        raise BagViewError(f"joint_states lacks the robot's joints {missing}")
+    try:
+        joint_positions = joints.positions_in(robot.joint_names)
+    except MissingJoints as error:
+        raise BagViewError(f"joint_states lacks the robot's joints {error.missing}") from error
     start = float(joints.stamps[0])
     if run.reference_stamps is not None:
         target_times, rotations, positions = run.reference_stamps - start, run.reference_rotations, run.reference_path
@@ -51,7 +51,7 @@ def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
         target_times, rotations, positions = np.zeros(0), np.zeros((0, 3, 3)), np.zeros((0, 3))
     return RecordedRun(
         times=joints.stamps - start,
-        joint_positions=joints.positions[:, [index[name] for name in robot.joint_names]],
+        joint_positions=joint_positions,
         target_times=target_times,
         target_rotations=rotations,
         target_positions=positions,

@@ -64,6 +64,14 @@ class PlotRunError(Exception):
     """A bag that cannot be plotted; the text is the one-line reason."""
 
 
+class MissingJoints(ValueError):
+    """joint_states lacks joints that were asked for (`missing`)."""
+
+    def __init__(self, missing: list[str]) -> None:
+        self.missing = missing
+        super().__init__(f"joint_states lacks the joints {missing}")
+
+
 @dataclass
 class Series:
     """Samples of one topic: times [s from the run's start], rows, names."""
@@ -87,6 +95,14 @@ class JointSeries:
     velocities: np.ndarray | None  # (samples, joints), None when the messages had none
     names: list[str]
     messages: int  # joint_states messages, repeats included
+
+    def positions_in(self, joint_names: list[str]) -> np.ndarray:
+        """q (samples, len(joint_names)) in that joint order; MissingJoints if joint_states lacks any."""
+        index = {name: i for i, name in enumerate(self.names)}
+        missing = [name for name in joint_names if name not in index]
+        if missing:
+            raise MissingJoints(missing)
+        return self.positions[:, [index[name] for name in joint_names]]
 
 
 @dataclass
@@ -531,21 +547,6 @@ def draw_joints(joints: JointSeries, robot, output: Path) -> Path:
     return _save(figure, output)
 
 
-def end_effector_path(robot, joints: JointSeries) -> np.ndarray:
-    """(samples, 3) positions of the default end effector by forward kinematics [m]."""
-    from kinematic_control.robot_model import Kinematics
-
-    index = {name: i for i, name in enumerate(joints.names)}
-    order = np.array([index[name] for name in robot.joint_names])
-    kinematics = Kinematics(robot)
-    frame = robot.frame_id(robot.default_end_effector)
-    path = np.empty((len(joints.times), 3))
-    for row, q in enumerate(joints.positions[:, order]):
-        kinematics.update(q)
-        path[row] = kinematics.placement(frame).translation
-    return path
-
-
 def draw_path(path: np.ndarray, run: Run, robot, output: Path) -> Path:
     figure = plt.figure(figsize=(8, 7), constrained_layout=True)
     axes = figure.add_subplot(projection="3d")
@@ -618,11 +619,14 @@ def plot_run(bag_path: str | Path, output_png: str | Path) -> RunSummary:
     if run.joints is not None:
         summary.figures.append(draw_joints(run.joints, robot, paths["joints"]))
         if robot is not None:
-            missing = [name for name in robot.joint_names if name not in run.joints.names]
-            if missing:
-                summary.notes.append(f"joints {missing} of the URDF in joint_states (no end-effector path)")
+            try:
+                positions = run.joints.positions_in(robot.joint_names)
+            except MissingJoints as error:
+                summary.notes.append(f"joints {error.missing} of the URDF in joint_states (no end-effector path)")
             else:
-                path = end_effector_path(robot, run.joints)
+                from kinematic_control.scene import end_effector_path
+
+                path = end_effector_path(robot, positions)
                 summary.figures.append(draw_path(path, run, robot, paths["path"]))
     return summary
 

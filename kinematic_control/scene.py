@@ -172,6 +172,18 @@ def homogeneous(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
     return matrix
 
 
+def end_effector_path(robot: RobotModel, joint_positions: np.ndarray, frame: str | None = None) -> np.ndarray:
+    """(samples, 3) positions of `frame` (default: the robot's default end effector) by forward
+    kinematics of joint_positions (samples, n), in the robot's joint order [m]."""
+    kinematics = Kinematics(robot)
+    frame_id = robot.frame_id(frame or robot.default_end_effector)
+    path = np.empty((len(joint_positions), 3))
+    for row, q in enumerate(joint_positions):
+        kinematics.update(q)
+        path[row] = kinematics.placement(frame_id).translation
+    return path
+
+
 class PathTrace:
     """The last `capacity` points of a path, each at least PATH_RESOLUTION from the one before [m]."""
 
@@ -318,7 +330,7 @@ class RobotScene:
         frames = int(np.floor(duration * fps + 1e-9)) + 1  # both ends, whatever the round-off
         times = run.times[0] + np.arange(frames) / fps
         joint_rows = np.clip(np.searchsorted(run.times, times, side="right") - 1, 0, len(run.times) - 1)
-        path = np.array([self.end_effector_position(q) for q in run.joint_positions])
+        path = end_effector_path(self.robot, run.joint_positions, self.end_effector_frame)
         self.draw_path(END_EFFECTOR_PATH, path, END_EFFECTOR_COLOR)
         if len(run.reference_path) > 1:
             self.draw_path(REFERENCE_PATH, run.reference_path, REFERENCE_COLOR)
