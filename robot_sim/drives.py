@@ -39,6 +39,7 @@ import yaml
 
 from kinematic_control import robots
 from kinematic_control.robot_model import RobotModel
+from robot_sim.dynamics import mass_matrix
 
 #: The per-joint arrays of `DriveGains`, with their units, in the order of the YAML files.
 GAIN_FIELDS = {
@@ -221,7 +222,7 @@ def default_gains(
         raise ValueError(f"bandwidth must be finite and > 0 [rad/s], got {bandwidth}")
     q = robot.initial_positions if q is None else np.asarray(q, dtype=float)
     model = robot.model if model is None else model
-    inertia = np.diag(pin.crba(model, model.createData(), q)).copy()
+    inertia = np.diag(mass_matrix(model, model.createData(), q))
     massless = [name for name, value in zip(robot.joint_names, inertia, strict=True) if not value > 1e-9]
     if massless:
         raise ValueError(
@@ -300,13 +301,14 @@ class CascadedDrives:
         limit = np.asarray(robot.velocity_limit, dtype=float)
         #: |qd_ref| <= this [rad/s]: the URDF's velocity limits (none where the URDF gives <= 0).
         self.velocity_limit = np.where(limit > 0.0, limit, np.inf)
+        self._velocity_lower = -self.velocity_limit  # the clamps' lower bounds, built once
+        self._torque_lower = -gains.torque_limit
         self._integral_gain = gains.velocity_gain / gains.integral_time  # K_v / T_i [N m / rad]
         self._tracking_rate = 4.0 / gains.integral_time  # 1 / T_t [1/s]
         self._check_sample_period()
         n = robot.nq
         self.integral = np.zeros(n)  #: I [N m], the integrator state
         self.velocity_reference = np.zeros(n)  #: qd_ref [rad/s] of the last sample
-        self.saturated = np.zeros(n, dtype=bool)  #: joints at the torque limit in the last sample
         self.mode = "position"  #: "position" (outer loop on) or "velocity"
         self.position_target = np.array(robot.initial_positions, dtype=float)
         self.velocity_target = np.zeros(n)  #: qd_ff in position mode, qd_ref in velocity mode
@@ -317,7 +319,6 @@ class CascadedDrives:
     def reset(self, q: np.ndarray) -> None:
         """Zero the integrators and hold the configuration q (position mode, q_ref = q, qd_ff = 0)."""
         self.integral[:] = 0.0
-        self.saturated[:] = False
         self.mode = "position"
         self.position_target = self._vector(q, "q")
         self.velocity_target = np.zeros(self.robot.nq)
@@ -361,18 +362,17 @@ class CascadedDrives:
             qd_ref = self.velocity_target + gains.position_gain * (self.position_target - q)
         else:
             qd_ref = self.velocity_target
-        qd_ref = np.clip(qd_ref, -self.velocity_limit, self.velocity_limit)
+        qd_ref = np.minimum(np.maximum(qd_ref, self._velocity_lower), self.velocity_limit)  # np.clip, to the bit
         error = qd_ref - qd
         demand = gains.velocity_gain * error + self.integral
         if gains.gravity_feedforward:
             demand = demand + pin.computeGeneralizedGravity(self.model, self._data, q)
-        tau = np.clip(demand, -gains.torque_limit, gains.torque_limit)
+        tau = np.minimum(np.maximum(demand, self._torque_lower), gains.torque_limit)
         increment = self._integral_gain * error
         if self.anti_windup:
             increment = increment + self._tracking_rate * (tau - demand)
         self.integral += self.dt * increment
         self.velocity_reference = qd_ref
-        self.saturated = tau != demand
         self._samples_since_target += 1
         return tau
 
@@ -382,8 +382,7 @@ class CascadedDrives:
         M^-1 K_v is similar to the symmetric K_v^1/2 M^-1 K_v^1/2, so the rates are real and > 0
         for a robot with inertia; a joint without inertia (a URDF without masses) gives inf.
         """
-        inertia = pin.crba(self.model, self._data, self._vector(q, "q"))
-        inertia = np.triu(inertia) + np.triu(inertia, 1).T  # crba fills the upper triangle
+        inertia = mass_matrix(self.model, self._data, self._vector(q, "q"))
         root = np.sqrt(self.gains.velocity_gain)
         try:
             inverse = np.linalg.inv(inertia)

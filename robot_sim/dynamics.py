@@ -53,6 +53,15 @@ def reflected_rotor_inertia(urdf: str, joint_names: list[str]) -> np.ndarray:
     return armature
 
 
+def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """H(q) (n, n) [kg m^2] of `model` (armature included), computed in `data` by pinocchio's crba.
+
+    crba fills the upper triangle only; the lower one is mirrored from it. A fresh array.
+    """
+    upper = pin.crba(model, data, q)
+    return np.triu(upper) + np.triu(upper, 1).T
+
+
 class RigidBodyDynamics:
     """The equations of motion of one robot: forward and inverse dynamics and integration.
 
@@ -154,8 +163,7 @@ class RigidBodyDynamics:
 
         crba fills the upper triangle only; the lower one is mirrored from it.
         """
-        upper = pin.crba(self.model, self.data, q)
-        return np.triu(upper) + np.triu(upper, 1).T
+        return mass_matrix(self.model, self.data, q)
 
     def nonlinear_effects(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """C(q, qd) qd + G(q) [N m] (pinocchio's nonLinearEffects: rnea with qdd = 0)."""
