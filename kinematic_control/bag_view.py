@@ -55,7 +55,6 @@ def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
         target_times=target_times,
         target_rotations=rotations,
         target_positions=positions,
-        reference_path=positions,
     )
 
 

@@ -94,7 +94,6 @@ class JointSeries:
     positions: np.ndarray  # (samples, joints)
     velocities: np.ndarray | None  # (samples, joints), None when the messages had none
     names: list[str]
-    messages: int  # joint_states messages, repeats included
 
     def positions_in(self, joint_names: list[str]) -> np.ndarray:
         """q (samples, len(joint_names)) in that joint order; MissingJoints if joint_states lacks any."""
@@ -293,7 +292,7 @@ def read_bag(bag_path: str | Path) -> Run:
                 series.names = [f"u_{i + 1}" for i in range(values.shape[1])]
                 run.commands = series
     if states:
-        run.joints = _joint_series(states, start, len(stamps[JOINT_STATES]), run.notes)
+        run.joints = _joint_series(states, start, run.notes)
         if run.joints.times[0] < 0 and (run.errors is not None or run.commands is not None):
             run.joints = _from_start(run.joints)
     if references:
@@ -328,7 +327,7 @@ def _reference_samples(message, notes: list[str]) -> list[tuple[int, PoseReferen
         return []
 
 
-def _joint_series(states: dict[int, tuple[int, object]], start: int, messages: int, notes: list[str]) -> JointSeries:
+def _joint_series(states: dict[int, tuple[int, object]], start: int, notes: list[str]) -> JointSeries:
     ordered = [states[stamp] for stamp in sorted(states)]
     names = list(ordered[0][1].name)
     keep = [(t, m) for t, m in ordered if list(m.name) == names and len(m.position) == len(names)]
@@ -343,7 +342,6 @@ def _joint_series(states: dict[int, tuple[int, object]], start: int, messages: i
         positions=np.array([m.position for _, m in keep], dtype=float).reshape(len(keep), len(names)),
         velocities=velocities,
         names=names,
-        messages=messages,
     )
 
 
@@ -357,16 +355,7 @@ def _from_start(joints: JointSeries) -> JointSeries:
         positions=joints.positions[first:],
         velocities=joints.velocities[first:] if joints.velocities is not None else None,
         names=joints.names,
-        messages=joints.messages,
     )
-
-
-def read_run(bag_path: str | Path) -> tuple[Series, Series]:
-    """task_error and velocity_commands of the bag, timed from the first of their messages."""
-    run = read_bag(bag_path)
-    if run.errors is None:
-        raise PlotRunError(f"{bag_path} has no {TASK_ERROR} messages")
-    return run.errors, run.commands or Series(np.zeros(0), np.zeros((0, 0)))
 
 
 def summarize(

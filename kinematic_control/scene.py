@@ -71,7 +71,6 @@ class SceneRecorder:
     def __init__(self, forward_to: ViewerWindow | None = None) -> None:
         self.tree = SceneTree()
         self.forward_to = forward_to
-        self.commands = 0
 
     @property
     def web_url(self) -> str | None:
@@ -98,7 +97,6 @@ class SceneRecorder:
                 node.properties.append(data)
             elif kind == "set_animation":
                 node.animation = data
-        self.commands += 1
         if self.forward_to is not None:
             self.forward_to.send(command)
 
@@ -209,8 +207,8 @@ class RecordedRun:
         times: of the joint samples [s from the run's start]; joint_positions (samples, n) in
             the robot's joint order.
         target_times, target_rotations (samples, 3, 3), target_positions (samples, 3): the
-            reference pose samples, empty when none was recorded.
-        reference_path: the reference positions to draw as a path (samples, 3) [m].
+            reference pose samples, empty when none was recorded; the positions are also drawn
+            as the reference path.
     """
 
     times: np.ndarray
@@ -218,7 +216,6 @@ class RecordedRun:
     target_times: np.ndarray
     target_rotations: np.ndarray
     target_positions: np.ndarray
-    reference_path: np.ndarray
 
 
 class RobotScene:
@@ -332,8 +329,8 @@ class RobotScene:
         joint_rows = np.clip(np.searchsorted(run.times, times, side="right") - 1, 0, len(run.times) - 1)
         path = end_effector_path(self.robot, run.joint_positions, self.end_effector_frame)
         self.draw_path(END_EFFECTOR_PATH, path, END_EFFECTOR_COLOR)
-        if len(run.reference_path) > 1:
-            self.draw_path(REFERENCE_PATH, run.reference_path, REFERENCE_COLOR)
+        if len(run.target_positions) > 1:
+            self.draw_path(REFERENCE_PATH, run.target_positions, REFERENCE_COLOR)
         if len(run.target_times):
             self.show_target(run.target_rotations[0], run.target_positions[0])
         animation = Animation(default_framerate=fps)

@@ -52,7 +52,7 @@ def kr5_run(seconds: float = 2.0) -> tuple[RobotModel, RecordedRun]:
     target_times = np.array([0.0, 1.0])
     rotations = np.array([np.eye(3), pin.utils.rotate("z", 0.5)])
     positions = np.array([[0.5, 0.1, 0.6], [0.5, 0.2, 0.6]])
-    return robot, RecordedRun(times, q, target_times, rotations, positions, positions)
+    return robot, RecordedRun(times, q, target_times, rotations, positions)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
