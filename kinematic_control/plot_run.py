@@ -358,10 +358,8 @@ def _from_start(joints: JointSeries) -> JointSeries:
     )
 
 
-def summarize(
-    bag_path: str | Path, errors: Series | None, commands: Series | None, run: Run | None = None
-) -> RunSummary:
-    run = run or Run(errors=errors, commands=commands)
+def summarize(bag_path: str | Path, run: Run) -> RunSummary:
+    errors, commands = run.errors, run.commands
     commands_count = commands.count if commands is not None else 0
     summary = RunSummary(
         bag=str(bag_path),
@@ -590,7 +588,7 @@ def plot_run(bag_path: str | Path, output_png: str | Path) -> RunSummary:
         run = read_bag(bag_path)
     except BagReadError as error:  # a broken bag: cut short, garbage, unknown definitions
         raise PlotRunError(str(error)) from error
-    summary = summarize(bag_path, run.errors, run.commands, run)
+    summary = summarize(bag_path, run)
     paths = figure_paths(output_png)
     robot = None
     if run.urdf is not None:
