@@ -69,9 +69,21 @@ def _unit_rotation(coefficients: np.ndarray) -> np.ndarray:
     return pin.Quaternion(coefficients / norm).toRotationMatrix()
 
 
+def _quaternion_coefficients(rotation: np.ndarray) -> list[float]:
+    """(x, y, z, w) of R's unit quaternion."""
+    return pin.Quaternion(rotation).coeffs().tolist()
+
+
 def quaternion_from_rotation(rotation: np.ndarray) -> Quaternion:
-    x, y, z, w = pin.Quaternion(rotation).coeffs().tolist()
+    x, y, z, w = _quaternion_coefficients(rotation)
     return Quaternion(x=x, y=y, z=z, w=w)
+
+
+def set_transform(transform: Transform, placement: pin.SE3) -> None:
+    """Set a geometry_msgs/Transform in place to a pose (pinocchio's SE3): a message reused per publish."""
+    translation, rotation = transform.translation, transform.rotation
+    translation.x, translation.y, translation.z = placement.translation.tolist()
+    rotation.x, rotation.y, rotation.z, rotation.w = _quaternion_coefficients(placement.rotation)
 
 
 def _finite(array: np.ndarray, what: str) -> np.ndarray:

@@ -23,6 +23,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -30,7 +31,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from kinematic_control.messages import MessageRejected, pose_reference, quaternion_from_rotation, time_msg
+from kinematic_control.messages import MessageRejected, pose_reference, set_transform, time_msg
 from kinematic_control.node_support import (
     OK,
     ROBOT_PARAMETERS,
@@ -41,7 +42,6 @@ from kinematic_control.node_support import (
     load_robot,
     run_node,
 )
-from kinematic_control.robot_model import Kinematics
 from robot_sim.drives import CascadedDrives, DriveGains
 from robot_sim.dynamics import RigidBodyDynamics
 from robot_sim.inverse_kinematics import InverseKinematics
@@ -150,7 +150,7 @@ class RobotSimNode(ConfiguredNode):
         else:
             self.create_timer(values["dt"], self.realtime_step, clock=rclpy.clock.Clock())
         self.last_tf_wall = -float("inf")
-        self.tf = self._tf_publishers() if values["publish_tf"] else None
+        self.tf = self._start_tf() if values["publish_tf"] else None
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
         self.get_logger().info(
@@ -263,38 +263,37 @@ class RobotSimNode(ConfiguredNode):
         self.last_publish_wall = time.monotonic()
 
     # TF ---------------------------------------------------------------------------------
-    def _tf_publishers(self) -> tuple[Any, Any, list[LinkPair]] | None:
-        """/tf and /tf_static publishers, or None where tf2_msgs is not installed."""
+    def _start_tf(self) -> Any | None:
+        """Publishes /tf_static once and returns the /tf publisher; None where tf2_msgs is not installed.
+
+        /tf's message is built once (`tf_message`, frame ids set); each publish sets its stamps and poses.
+        """
         try:
             from tf2_msgs.msg import TFMessage
         except ImportError:
             self.get_logger().warning("tf2_msgs is not installed here: /tf and /tf_static are off")
             return None
         moving, fixed = link_pairs(self.robot)
-        self.tf_kinematics = Kinematics(self.robot)
-        self.tf_kinematics.update(self.sim.q)
-        static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
-        static.publish(TFMessage(transforms=self._transforms(fixed, self.get_clock().now().to_msg())))
-        return self.create_publisher(TFMessage, "/tf", 100), TFMessage, moving
+        self.tf_pairs = moving
+        self.tf_data = self.robot.model.createData()  # the frames' placements (pinocchio's FK alone)
+        self.tf_message = TFMessage(transforms=_transforms_for(moving))
+        pin.framesForwardKinematics(self.robot.model, self.tf_data, self.sim.q)
+        static = TFMessage(transforms=_transforms_for(fixed))
+        self._set_transforms(static.transforms, fixed, self.get_clock().now().to_msg())
+        self.create_publisher(TFMessage, "/tf_static", LATCHED).publish(static)
+        return self.create_publisher(TFMessage, "/tf", 100)
 
-    def _transforms(self, pairs: list[LinkPair], stamp: Any) -> list[TransformStamped]:
-        transforms = []
-        for pair, placement in zip(pairs, relative_placements(self.tf_kinematics, pairs), strict=True):
-            transform = TransformStamped()
+    def _set_transforms(self, transforms: list[TransformStamped], pairs: list[LinkPair], stamp: Any) -> None:
+        """Each pair's parent^-1 child at the placements in tf_data, stamped `stamp`, into `transforms`."""
+        for transform, placement in zip(transforms, relative_placements(self.tf_data.oMf, pairs), strict=True):
             transform.header.stamp = stamp
-            transform.header.frame_id, transform.child_frame_id = pair.parent, pair.child
-            x, y, z = placement.translation.tolist()
-            transform.transform.translation.x, transform.transform.translation.y = x, y
-            transform.transform.translation.z = z
-            transform.transform.rotation = quaternion_from_rotation(placement.rotation)
-            transforms.append(transform)
-        return transforms
+            set_transform(transform.transform, placement)
 
     def _publish_tf(self, stamp: Any) -> None:
         self.last_tf_wall = time.monotonic()
-        publisher, message_type, moving = self.tf
-        self.tf_kinematics.update(self.sim.q)
-        publisher.publish(message_type(transforms=self._transforms(moving, stamp)))
+        pin.framesForwardKinematics(self.robot.model, self.tf_data, self.sim.q)
+        self._set_transforms(self.tf_message.transforms, self.tf_pairs, stamp)
+        self.tf.publish(self.tf_message)
 
     @property
     def watchdog_tripped(self) -> bool:
@@ -323,6 +322,16 @@ class RobotSimNode(ConfiguredNode):
         if counters.rejected:
             return WARN, f"{self.sim.interface.value} interface; {counters.rejected} commands rejected", values
         return OK, f"{self.sim.interface.value} interface", values
+
+
+def _transforms_for(pairs: list[LinkPair]) -> list[TransformStamped]:
+    """One TransformStamped per link pair, parent -> child, its stamp and pose left to set."""
+    transforms = []
+    for pair in pairs:
+        transform = TransformStamped(child_frame_id=pair.child)
+        transform.header.frame_id = pair.parent
+        transforms.append(transform)
+    return transforms
 
 
 def main(args: list[str] | None = None) -> int:

@@ -7,11 +7,12 @@ is its parent link, and the body frame whose parent is the joint frame is its ch
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import pinocchio as pin
 
-from kinematic_control.robot_model import Kinematics, RobotModel
+from kinematic_control.robot_model import RobotModel
 
 
 class LinkPair(NamedTuple):
@@ -36,6 +37,6 @@ def link_pairs(robot: RobotModel) -> tuple[list[LinkPair], list[LinkPair]]:
     return moving, fixed
 
 
-def relative_placements(kinematics: Kinematics, pairs: list[LinkPair]) -> list[pin.SE3]:
-    """parent^-1 child for each pair, at the configuration `kinematics` was updated at."""
-    return [kinematics.placement(p.parent_id).actInv(kinematics.placement(p.child_id)) for p in pairs]
+def relative_placements(placements: Sequence[pin.SE3], pairs: list[LinkPair]) -> list[pin.SE3]:
+    """parent^-1 child for each pair, from the frames' world placements (pinocchio's data.oMf)."""
+    return [placements[p.parent_id].actInv(placements[p.child_id]) for p in pairs]
