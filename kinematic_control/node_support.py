@@ -101,7 +101,7 @@ class ConfiguredNode(Node):
 
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
-        self._specs = {spec.name: spec for spec in specs}
+        self._specs: dict[str, ParameterSpec] = {}  # filled by _declare
         self.parameter_values: dict[str, Any] = {}
         self._declare(specs)
         # Parameters whose names depend on others' values (a task list's per-task settings).

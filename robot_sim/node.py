@@ -68,7 +68,9 @@ PARAMETERS = (
         "Keep positions, velocities and efforts within the URDF limits. False gives the notes' ideal integrator.",
         read_only=True,
     ),
-    ParameterSpec("substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", read_only=True),
+    ParameterSpec(
+        "substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", minimum=1, read_only=True
+    ),
     ParameterSpec(
         "lower_level_control",
         False,
@@ -129,6 +131,9 @@ class RobotSimNode(ConfiguredNode):
         self.lockstep = values["mode"] == "lockstep"
         self.state_publisher = self.create_publisher(JointState, "joint_states", 10)
         self.clock_publisher = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
+        # Built once; each publish sets the stamps and the state (rclpy serializes on publish).
+        self.clock_message = Clock()
+        self.state_message = JointState(name=self.robot.joint_names)
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
         for topic, interface, setter in (
@@ -162,8 +167,6 @@ class RobotSimNode(ConfiguredNode):
         if hasattr(self, "robot"):
             return  # the sim's parameters are read-only but for the timeouts, read when used
         self.robot = load_robot(values)
-        if values["substeps"] < 1:
-            raise ValueError(f"substeps must be >= 1, got {values['substeps']}")
         dynamics = RigidBodyDynamics(self.robot, values["substeps"])
         frame = values["end_effector_frame"] or self.robot.default_end_effector
         try:
@@ -245,15 +248,14 @@ class RobotSimNode(ConfiguredNode):
     def publish_state(self) -> None:
         if self.lockstep:
             stamp = time_msg(self.sim.time_ns)
-            self.clock_publisher.publish(Clock(clock=stamp))
+            self.clock_message.clock = stamp
+            self.clock_publisher.publish(self.clock_message)
         else:
             stamp = self.get_clock().now().to_msg()
-        message = JointState(
-            name=self.robot.joint_names,
-            position=self.sim.q.tolist(),
-            velocity=self.sim.velocity.tolist(),
-            effort=self.sim.effort.tolist(),
-        )
+        message = self.state_message
+        message.position = self.sim.q.tolist()
+        message.velocity = self.sim.velocity.tolist()
+        message.effort = self.sim.effort.tolist()
         message.header.stamp = stamp
         self.state_publisher.publish(message)
         if self.tf is not None and (
