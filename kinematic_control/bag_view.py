@@ -58,12 +58,14 @@ def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
     )
 
 
-def load(bag: str | Path, robot: RobotModel | None = None) -> tuple[RobotModel, RecordedRun]:
-    """The robot (`robot` if given, else the bag's robot_description) and the run of a bag."""
-    try:
-        run = read_bag(bag)
-    except (PlotRunError, BagReadError) as error:
-        raise BagViewError(str(error)) from error
+def load(bag: str | Path, robot: RobotModel | None = None, run: Run | None = None) -> tuple[RobotModel, RecordedRun]:
+    """The robot (`robot` if given, else the bag's robot_description) and the run of a bag
+    (`run` if read_bag read it already)."""
+    if run is None:
+        try:
+            run = read_bag(bag)
+        except (PlotRunError, BagReadError) as error:
+            raise BagViewError(str(error)) from error
     if robot is None and run.urdf is not None:
         try:
             robot = RobotModel(run.urdf)
@@ -74,10 +76,15 @@ def load(bag: str | Path, robot: RobotModel | None = None) -> tuple[RobotModel, 
     return robot, recorded_run(run, robot)
 
 
-def bag_view(bag: str | Path, output: str | Path, robot: RobotModel | None = None) -> tuple[Path, int]:
-    """Write the bag's animated scene to `output` (HTML); returns the file and its frame count."""
-    robot, run = load(bag, robot)
-    return export_run(robot, run, output, f"{Path(bag).name}: {robot.name}")
+def bag_view(
+    bag: str | Path, output: str | Path, robot: RobotModel | None = None, run: Run | None = None
+) -> tuple[Path, int]:
+    """Write the bag's animated scene to `output` (HTML); returns the file and its frame count.
+
+    `run`: the bag as read_bag read it already (the bag is then not read again).
+    """
+    robot, recorded = load(bag, robot, run)
+    return export_run(robot, recorded, output, f"{Path(bag).name}: {robot.name}")
 
 
 def serve_view(robot: RobotModel, run: RecordedRun) -> None:

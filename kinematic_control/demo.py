@@ -119,7 +119,8 @@ def run(output: Path, timeout: float) -> int:
 
     from kinematic_control.bag_record import BagRecorder
     from kinematic_control.bag_view import BagViewError, bag_view
-    from kinematic_control.plot_run import PlotRunError, plot_run
+    from kinematic_control.bags import BagReadError
+    from kinematic_control.plot_run import PlotRunError, plot_run, read_bag
 
     start = time.monotonic()
     deadline = start + timeout
@@ -202,15 +203,22 @@ def run(output: Path, timeout: float) -> int:
             print(f"--- {process.log_path} (last lines):\n{process.tail()}", file=sys.stderr)
     if monitor.count:
         try:
-            print(plot_run(bag, figure).text())
-            print(f"figure: {figure}")
-        except PlotRunError as error:
+            recorded = read_bag(bag)  # once, for the figures and the 3D view
+        except (PlotRunError, BagReadError) as error:
             print(f"demo: no figure: {error}", file=sys.stderr)
-            converged = False
-        try:
-            print(f"3D view: {bag_view(bag, view)[0]}")
-        except BagViewError as error:
             print(f"demo: no 3D view: {error}", file=sys.stderr)
+            converged = False
+        else:
+            try:
+                print(plot_run(bag, figure, recorded).text())
+                print(f"figure: {figure}")
+            except PlotRunError as error:
+                print(f"demo: no figure: {error}", file=sys.stderr)
+                converged = False
+            try:
+                print(f"3D view: {bag_view(bag, view, run=recorded)[0]}")
+            except BagViewError as error:
+                print(f"demo: no 3D view: {error}", file=sys.stderr)
     else:
         print(f"bag: {bag}")
     print(f"logs: {', '.join(str(p.log_path) for p in processes)}")

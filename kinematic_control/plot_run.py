@@ -575,19 +575,21 @@ def figure_paths(output_png: str | Path) -> dict[str, Path]:
     return paths
 
 
-def plot_run(bag_path: str | Path, output_png: str | Path) -> RunSummary:
+def plot_run(bag_path: str | Path, output_png: str | Path, run: Run | None = None) -> RunSummary:
     """Write the figures of the bag (output_png, the overview, and its siblings; see the module).
 
-    Returns the run's summary, with the figures written and what the bag lacked.
+    Returns the run's summary, with the figures written and what the bag lacked. `run`: the
+    bag as read_bag read it already (the bag is then not read again).
 
     Raises:
         PlotRunError: the bag is missing, unreadable or has none of task_error, the
             commands and joint_states.
     """
-    try:
-        run = read_bag(bag_path)
-    except BagReadError as error:  # a broken bag: cut short, garbage, unknown definitions
-        raise PlotRunError(str(error)) from error
+    if run is None:
+        try:
+            run = read_bag(bag_path)
+        except BagReadError as error:  # a broken bag: cut short, garbage, unknown definitions
+            raise PlotRunError(str(error)) from error
     summary = summarize(bag_path, run)
     paths = figure_paths(output_png)
     robot = None
