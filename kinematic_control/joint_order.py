@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from kinematic_control.messages import MessageRejected
+from kinematic_control.messages import MessageRejected, joint_indices
 
 
 class JointOrder:
@@ -30,11 +30,7 @@ class JointOrder:
         if len(values) != len(names):
             raise MessageRejected(f"joint_states has {len(names)} names and {len(values)} {what}")
         if self._cache is None or self._cache[0] != names:
-            index = {name: i for i, name in enumerate(names)}
-            missing = [name for name in self.joint_names if name not in index]
-            if missing:
-                raise MessageRejected(f"joint_states lacks joints {missing}")
-            self._cache = (names, np.array([index[name] for name in self.joint_names]))
+            self._cache = (names, np.array(joint_indices(names, self.joint_names, "joint_states")))
         vector = np.asarray(values, dtype=float)[self._cache[1]]
         if not np.all(np.isfinite(vector)):
             raise MessageRejected(f"joint_states has non-finite {what}")

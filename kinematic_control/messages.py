@@ -190,9 +190,16 @@ def pose_stamped(reference: PoseReference, stamp_ns: int, frame_id: str) -> Pose
     return message
 
 
-def joint_reference_message(reference: JointReference, stamp_ns: int, joint_names: list[str]) -> JointTrajectory:
-    """The `joint_reference` topic's message (trajectory_msgs/JointTrajectory, one point) for one sample."""
-    return joint_reference_points_message([(0, reference)], stamp_ns, joint_names)
+def joint_indices(names: Sequence[str], joint_names: Sequence[str], what: str) -> list[int]:
+    """Where each of `joint_names` is in a message's `names` (which may hold others, in any order).
+
+    A joint missing from `names` raises MessageRejected: "<what> lacks joints [...]".
+    """
+    index = {name: i for i, name in enumerate(names)}
+    missing = [name for name in joint_names if name not in index]
+    if missing:
+        raise MessageRejected(f"{what} lacks joints {missing}")
+    return [index[name] for name in joint_names]
 
 
 def joint_reference_points_message(
@@ -223,11 +230,7 @@ def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) ->
     """
     if not message.points:
         raise MessageRejected("the joint reference has no points")
-    index = {name: i for i, name in enumerate(message.joint_names)}
-    missing = [name for name in joint_names if name not in index]
-    if missing:
-        raise MessageRejected(f"the joint reference lacks joints {missing}")
-    order = [index[name] for name in joint_names]
+    order = joint_indices(message.joint_names, joint_names, "the joint reference")
     stamp = time_ns(message.header.stamp)
     samples = []
     for number, point in enumerate(message.points):
@@ -238,9 +241,8 @@ def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) ->
                 vectors.append(np.zeros(len(joint_names)))
                 continue
             if len(values) != len(message.joint_names):
-                raise MessageRejected(
-                    f"joint reference point {number} has {len(values)} {field} for {len(index)} joints"
-                )
+                named = len(set(message.joint_names))
+                raise MessageRejected(f"joint reference point {number} has {len(values)} {field} for {named} joints")
             vectors.append(_finite(np.asarray(values, dtype=float)[order], f"joint reference point {number}'s {field}"))
         samples.append((stamp + time_ns(point.time_from_start), JointReference(*vectors)))
     return samples
