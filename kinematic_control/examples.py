@@ -105,9 +105,6 @@ def run_in_core(example: Example, enforce_limits: bool = False) -> ClosedLoopRun
 
 def settle_time(run: ClosedLoopRun, tolerance: float = 1e-3) -> float | None:
     """The first t from which every |r_i| stays below tolerance, or None if it never does."""
-    above = np.flatnonzero(np.max(np.abs(run.task_values), axis=1) >= tolerance)
-    if above.size == 0:
-        return float(run.time[0])
-    if above[-1] + 1 >= len(run.time):
-        return None
-    return float(run.time[above[-1] + 1])
+    from kinematic_control.plot_run import settling_time  # not at import: plot_run brings matplotlib
+
+    return settling_time(run.time, run.task_values, tolerance)
