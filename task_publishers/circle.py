@@ -7,16 +7,22 @@ from typing import Any
 import numpy as np
 
 from kinematic_control.node_support import ParameterSpec, run_node
-from task_publishers.reference_publisher import ReferencePublisherNode, vector
-from task_publishers.trajectories import PLANES, Circle, rotation_with_z_along
+from task_publishers.reference_publisher import (
+    ReferencePublisherNode,
+    fixed_rotation,
+    planar_curve_parameters,
+    vector,
+)
+from task_publishers.trajectories import Circle
 
 PARAMETERS = (
     ParameterSpec("radius", 0.2, "R [m].", minimum=1e-6, maximum=100.0),
-    ParameterSpec("center", [0.0, 0.6, 0.6], "c [m], world coordinates."),
-    ParameterSpec("angular_speed", float(np.pi / 2), "w [rad/s].", minimum=-1e3, maximum=1e3),
-    ParameterSpec("plane", "xz", "The world axes e_1, e_2 of s_d = c + R (cos e_1 + sin e_2).", choices=PLANES),
-    ParameterSpec("phase", 0.0, "phi [rad] at t = 0.", minimum=-1e3, maximum=1e3),
-    ParameterSpec("fixed_axis", [0.0, 1.0, 0.0], "The direction of the reference frame's z axis (constant)."),
+    *planar_curve_parameters(
+        center_description="c [m], world coordinates.",
+        angular_speed=float(np.pi / 2),
+        angular_speed_description="w [rad/s].",
+        plane_description="The world axes e_1, e_2 of s_d = c + R (cos e_1 + sin e_2).",
+    ),
 )
 
 
@@ -30,7 +36,7 @@ class CirclePublisherNode(ReferencePublisherNode):
             vector(values["center"], "center"),
             values["angular_speed"],
             values["plane"],
-            rotation_with_z_along(vector(values["fixed_axis"], "fixed_axis")),
+            fixed_rotation(values),
             values["phase"],
         )
 

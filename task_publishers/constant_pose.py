@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 from sensor_msgs.msg import JointState
 
@@ -18,7 +17,7 @@ from kinematic_control.joint_order import JointOrder
 from kinematic_control.messages import MessageRejected
 from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
 from kinematic_control.robot_model import Kinematics, RobotModelError
-from task_publishers.reference_publisher import ReferencePublisherNode
+from task_publishers.reference_publisher import ReferencePublisherNode, vector
 from task_publishers.trajectories import ConstantPose, offset_pose
 
 PARAMETERS = ROBOT_PARAMETERS + (
@@ -37,13 +36,6 @@ PARAMETERS = ROBOT_PARAMETERS + (
 )
 
 
-def _vector3(values: list[float], name: str) -> np.ndarray:
-    vector = np.asarray(values, dtype=float)
-    if vector.shape != (3,) or not np.all(np.isfinite(vector)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {values}")
-    return vector
-
-
 class ConstantPosePublisherNode(ReferencePublisherNode):
     def __init__(self, **kwargs: Any) -> None:
         self.start_subscription = None
@@ -54,8 +46,8 @@ class ConstantPosePublisherNode(ReferencePublisherNode):
             self.start_subscription = self.create_subscription(JointState, "joint_states", self.on_start_state, 10)
 
     def configure(self, values: dict[str, Any]) -> None:
-        position = _vector3(values["position"], "position")
-        rpy = _vector3(values["orientation_rpy"], "orientation_rpy")
+        position = vector(values["position"], "position")
+        rpy = vector(values["orientation_rpy"], "orientation_rpy")
         self.position, self.rpy = position, rpy
         if not values["relative_to_start"]:
             self.trajectory = ConstantPose(position, pin.rpy.rpyToMatrix(rpy))

@@ -16,12 +16,12 @@ from trajectory_msgs.msg import JointTrajectory
 from kinematic_control.joint_reference import JointReference
 from kinematic_control.messages import joint_reference_points_message
 from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
-from task_publishers.reference_publisher import ReferencePublisherNode, vectors
+from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
 from task_publishers.trajectories import JointTrajectory as JointTrajectoryCurve
 
 PARAMETERS = (
     *ROBOT_PARAMETERS,
-    ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing."),
+    TIMES_PARAMETER,
     ParameterSpec("positions", [], "q_k [rad or m], n per waypoint, in the robot's joint order."),
 )
 
@@ -39,12 +39,8 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
         if not hasattr(self, "robot"):
             self.robot = load_robot(values)
         configurations = vectors(values["positions"], "positions", self.robot.nq)
-        if len(configurations) != len(values["times"]):
-            raise ValueError(
-                f"times and positions must give the same number of waypoints, got {len(values['times'])} and "
-                f"{len(configurations)} (positions holds {self.robot.nq} values per waypoint)"
-            )
-        self.trajectory = JointTrajectoryCurve(list(zip(values["times"], configurations, strict=True)))
+        note = f" (positions holds {self.robot.nq} values per waypoint)"
+        self.trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
 
     def message(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> JointTrajectory:
         return joint_reference_points_message(samples, stamp_ns, self.robot.joint_names)

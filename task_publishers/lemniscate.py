@@ -7,18 +7,22 @@ from typing import Any
 import numpy as np
 
 from kinematic_control.node_support import ParameterSpec, run_node
-from task_publishers.reference_publisher import ReferencePublisherNode, vector
-from task_publishers.trajectories import PLANES, Lemniscate, rotation_with_z_along
+from task_publishers.reference_publisher import (
+    ReferencePublisherNode,
+    fixed_rotation,
+    planar_curve_parameters,
+    vector,
+)
+from task_publishers.trajectories import Lemniscate
 
 PARAMETERS = (
     ParameterSpec("size", 0.2, "a [m]: each lobe is a wide, a / 2 high.", minimum=1e-6, maximum=100.0),
-    ParameterSpec("center", [0.0, 0.6, 0.6], "c [m], world coordinates: where the curve crosses itself."),
-    ParameterSpec("angular_speed", float(np.pi / 4), "w [rad/s], a figure per 2 pi / w s.", minimum=-1e3, maximum=1e3),
-    ParameterSpec(
-        "plane", "xz", "The world axes e_1, e_2 of s_d = c + a sin(wt) e_1 + (a/2) sin(2wt) e_2.", choices=PLANES
+    *planar_curve_parameters(
+        center_description="c [m], world coordinates: where the curve crosses itself.",
+        angular_speed=float(np.pi / 4),
+        angular_speed_description="w [rad/s], a figure per 2 pi / w s.",
+        plane_description="The world axes e_1, e_2 of s_d = c + a sin(wt) e_1 + (a/2) sin(2wt) e_2.",
     ),
-    ParameterSpec("phase", 0.0, "phi [rad] at t = 0.", minimum=-1e3, maximum=1e3),
-    ParameterSpec("fixed_axis", [0.0, 1.0, 0.0], "The direction of the reference frame's z axis (constant)."),
 )
 
 
@@ -32,7 +36,7 @@ class LemniscatePublisherNode(ReferencePublisherNode):
             values["size"],
             values["angular_speed"],
             values["plane"],
-            rotation_with_z_along(vector(values["fixed_axis"], "fixed_axis")),
+            fixed_rotation(values),
             values["phase"],
         )
 

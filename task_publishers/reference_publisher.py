@@ -25,6 +25,7 @@ controller takes the latest sample anyway.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ from kinematic_control.messages import reference_points_message, time_ns
 from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
 from kinematic_control.pose_reference import PoseReference
 from kinematic_control.time import seconds
-from task_publishers.trajectories import Trajectory
+from task_publishers.trajectories import PLANES, Trajectory, rotation_with_z_along
 
 COMMON_PARAMETERS = (
     ParameterSpec(
@@ -60,6 +61,47 @@ COMMON_PARAMETERS = (
         read_only=True,
     ),
 )
+
+
+#: The waypoint streams' (waypoints, joint_trajectory) times.
+TIMES_PARAMETER = ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing.")
+
+
+def planar_curve_parameters(
+    center_description: str, angular_speed: float, angular_speed_description: str, plane_description: str
+) -> tuple[ParameterSpec, ...]:
+    """The parameters of a closed curve in a world plane with a fixed orientation (circle, lemniscate):
+    center, angular_speed (default `angular_speed`), plane, phase and fixed_axis, with the curve's own
+    descriptions."""
+    return (
+        ParameterSpec("center", [0.0, 0.6, 0.6], center_description),
+        ParameterSpec("angular_speed", angular_speed, angular_speed_description, minimum=-1e3, maximum=1e3),
+        ParameterSpec("plane", "xz", plane_description, choices=PLANES),
+        ParameterSpec("phase", 0.0, "phi [rad] at t = 0.", minimum=-1e3, maximum=1e3),
+        ParameterSpec("fixed_axis", [0.0, 1.0, 0.0], "The direction of the reference frame's z axis (constant)."),
+    )
+
+
+def fixed_rotation(values: dict[str, Any]) -> np.ndarray:
+    """The constant R_d of `planar_curve_parameters`: the world z axis turned onto fixed_axis."""
+    return rotation_with_z_along(vector(values["fixed_axis"], "fixed_axis"))
+
+
+def timed_waypoints(times: list[float], columns: dict[str, Sequence[Any]], note: str = "") -> list[tuple[Any, ...]]:
+    """(t_k, one row of each column) per waypoint; a column whose count is not the times' is a
+    ValueError naming every count (and `note`)."""
+    counts = [len(times)] + [len(rows) for rows in columns.values()]
+    if any(count != counts[0] for count in counts):
+        names = ["times", *columns]
+        raise ValueError(
+            f"{_and(names)} must give the same number of waypoints, got {_and([str(c) for c in counts])}{note}"
+        )
+    return list(zip(times, *columns.values(), strict=True))
+
+
+def _and(words: list[str]) -> str:
+    """a, b and c."""
+    return ", ".join(words[:-1]) + " and " + words[-1]
 
 
 def vectors(values: list[float], name: str, size: int = 3) -> np.ndarray:

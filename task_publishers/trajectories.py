@@ -82,8 +82,7 @@ class Circle(Trajectory):
         rotation: np.ndarray | None = None,
         phase: float = 0.0,
     ) -> None:
-        if plane not in PLANES:
-            raise ValueError(f"plane must be one of {', '.join(PLANES)}, got '{plane}'")
+        self._e1, self._e2 = _plane_axes(plane)
         if not np.isfinite(radius) or radius <= 0.0:
             raise ValueError(f"radius must be finite and > 0, got {radius}")
         if not np.isfinite(angular_speed) or not np.isfinite(phase):
@@ -93,9 +92,6 @@ class Circle(Trajectory):
         self.angular_speed = float(angular_speed)
         self.phase = float(phase)
         self.plane = plane
-        identity = np.eye(3)
-        self._e1 = identity["xyz".index(plane[0])]
-        self._e2 = identity["xyz".index(plane[1])]
         self.rotation = rotation_with_z_along([0.0, 1.0, 0.0]) if rotation is None else np.array(rotation)
 
     def sample(self, t: float) -> PoseReference:

@@ -13,11 +13,11 @@ from typing import Any
 import pinocchio as pin
 
 from kinematic_control.node_support import ParameterSpec, run_node
-from task_publishers.reference_publisher import ReferencePublisherNode, vectors
+from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
 from task_publishers.trajectories import Waypoints
 
 PARAMETERS = (
-    ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing."),
+    TIMES_PARAMETER,
     ParameterSpec("positions", [0.3, 0.5, 0.6, 0.0, 0.6, 0.5], "s_k [m], three per waypoint."),
     ParameterSpec("orientations_rpy", [], "R_k as roll, pitch, yaw [rad], three per waypoint; empty: identity."),
 )
@@ -34,12 +34,7 @@ class WaypointsPublisherNode(ReferencePublisherNode):
             rotations = [pin.rpy.rpyToMatrix(rpy) for rpy in vectors(values["orientations_rpy"], "orientations_rpy")]
         else:
             rotations = [pin.rpy.rpyToMatrix(0.0, 0.0, 0.0)] * len(positions)
-        if not len(times) == len(positions) == len(rotations):
-            raise ValueError(
-                f"times, positions and orientations_rpy must give the same number of waypoints, got "
-                f"{len(times)}, {len(positions)} and {len(rotations)}"
-            )
-        self.trajectory = Waypoints(list(zip(times, positions, rotations, strict=True)))
+        self.trajectory = Waypoints(timed_waypoints(times, {"positions": positions, "orientations_rpy": rotations}))
 
 
 def main(args: list[str] | None = None) -> int:
