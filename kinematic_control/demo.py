@@ -24,9 +24,9 @@ import numpy as np
 
 from kinematic_control.examples import EXAMPLES
 from kinematic_control.isolation import isolate_ros
+from kinematic_control.plot_run import TOLERANCE, figure_paths
 from kinematic_control.processes import Process, ros_args, stop
 
-TOLERANCE = 1e-3
 PRINT_PERIOD = 0.25  # seconds of run time between two printed lines
 TAIL_AFTER_CONVERGENCE = 0.5  # seconds recorded after convergence, so the figure shows it settled
 STOP_WAIT = 3.0  # seconds a process has to exit after SIGINT before it is killed
@@ -40,8 +40,7 @@ PROCESSES = {
 #: What the demo writes into its output directory; only such a directory is removed.
 OUTPUTS = {
     "bag",
-    "example1.png",
-    *(f"example1_{kind}.png" for kind in ("task", "commands", "joints", "path")),  # plot_run's figure_paths
+    *(path.name for path in figure_paths("example1.png").values()),
     "example1.html",
     *(f"{name}.log" for name in PROCESSES),
 }
@@ -156,9 +155,9 @@ def run(output: Path, timeout: float) -> int:
         )
         if not ready:
             raise DemoError(f"the recorder did not hear robot_sim and kinematic_controller within {timeout:g} s")
-        processes.append(Process("constant_pose_publisher", PROCESSES["constant_pose_publisher"], output))
+        processes.append(Process(EXAMPLE.publisher, PROCESSES[EXAMPLE.publisher], output))
         print(
-            f"robot_sim, kinematic_controller and constant_pose_publisher running (logs in {output}); "
+            f"robot_sim, kinematic_controller and {EXAMPLE.publisher} running (logs in {output}); "
             f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}",
             flush=True,
         )
