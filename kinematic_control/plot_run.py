@@ -41,6 +41,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from kinematic_control.bags import BagReadError, open_bag
+from kinematic_control.messages import MessageRejected, reference_samples, time_ns
 from kinematic_control.pose_reference import PoseReference
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
@@ -216,10 +217,6 @@ def _rows(rows: list[list[float]]) -> np.ndarray:
     return array
 
 
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 def _position(translation) -> list[float]:
     return [translation.x, translation.y, translation.z]
 
@@ -270,7 +267,7 @@ def read_bag(bag_path: str | Path) -> Run:
                     labels = message.layout.dim[0].label
             elif topic == JOINT_STATES:
                 stamps[JOINT_STATES].append(stamp)
-                states.setdefault(_stamp_ns(message.header.stamp) or stamp, (stamp, message))
+                states.setdefault(time_ns(message.header.stamp) or stamp, (stamp, message))
             elif topic == DESCRIPTION:
                 run.urdf = message.data
             elif topic == REFERENCE:
@@ -318,8 +315,6 @@ def read_bag(bag_path: str | Path) -> Run:
 
 
 def _reference_samples(message, notes: list[str]) -> list[tuple[int, PoseReference]]:
-    from kinematic_control.messages import MessageRejected, reference_samples
-
     try:
         return reference_samples(message)
     except MessageRejected as error:
@@ -338,7 +333,7 @@ def _joint_series(states: dict[int, tuple[int, object]], start: int, notes: list
         velocities = np.array([m.velocity for _, m in keep], dtype=float).reshape(len(keep), len(names))
     return JointSeries(
         times=(np.array([t for t, _ in keep], dtype=np.int64) - start) * 1e-9,
-        stamps=np.array([_stamp_ns(m.header.stamp) or t for t, m in keep], dtype=np.int64) * 1e-9,
+        stamps=np.array([time_ns(m.header.stamp) or t for t, m in keep], dtype=np.int64) * 1e-9,
         positions=np.array([m.position for _, m in keep], dtype=float).reshape(len(keep), len(names)),
         velocities=velocities,
         names=names,

@@ -39,6 +39,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
     from meshcat.visualizer import ViewerWindow
     from pinocchio.visualize import MeshcatVisualizer
 
+from kinematic_control.pose_reference import PoseReference
 from kinematic_control.robot_model import Kinematics, RobotModel
 
 ROBOT, TARGET = "robot", "target"
@@ -161,13 +162,6 @@ var commands = [
 </body>
 </html>
 """
-
-
-def homogeneous(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
-    """H = [R s; 0 1]."""
-    matrix = np.eye(4)
-    matrix[:3, :3], matrix[:3, 3] = rotation, position
-    return matrix
 
 
 def end_effector_path(robot: RobotModel, joint_positions: np.ndarray, frame: str | None = None) -> np.ndarray:
@@ -295,7 +289,7 @@ class RobotScene:
         if not self._target_shown:
             self._draw_target()
             self._target_shown = True
-        self.viewer[TARGET].set_transform(homogeneous(rotation, position))
+        self.viewer[TARGET].set_transform(PoseReference(position, rotation).homogeneous())
         if trace:
             self.add_reference_point(position)
 
@@ -343,7 +337,7 @@ class RobotScene:
                     if len(run.target_times):
                         target = max(int(np.searchsorted(run.target_times, times[frame], side="right")) - 1, 0)
                         keyed[TARGET].set_transform(
-                            homogeneous(run.target_rotations[target], run.target_positions[target])
+                            PoseReference(run.target_positions[target], run.target_rotations[target]).homogeneous()
                         )
         finally:
             self.visualizer.viewer = live_viewer
