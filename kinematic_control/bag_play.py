@@ -198,8 +198,7 @@ class BagPlayer(ConfiguredNode):
 
     # Stepping ---------------------------------------------------------------------------
     def _publish(self, message: BagMessage) -> None:
-        if self.clock_publisher is not None and (self.last_clock_ns is None or message.time_ns > self.last_clock_ns):
-            self.publish_clock(message.time_ns)
+        self.publish_clock(message.time_ns)
         self.publishers_by_topic[message.topic].publish(message.data)
         self.published += 1
         self.next_message = next(self.iterator, None)
@@ -213,10 +212,7 @@ class BagPlayer(ConfiguredNode):
 
     def play_until(self, time_ns: int) -> list[BagMessage]:
         """Publish every message not yet published with bag time <= time_ns; those messages."""
-        played = []
-        while self.next_message is not None and self.next_message.time_ns <= time_ns:
-            played.append(self.next_message)
-            self._publish(self.next_message)
+        played = self._play_due(time_ns)
         self.publish_clock(min(time_ns, self.end_ns))
         return played
 
@@ -274,9 +270,13 @@ class BagPlayer(ConfiguredNode):
                     self.bar.close()
                 self.get_logger().info(f"done: {self.published} messages in {now - self.wall_start:.3f} s")
 
-    def _play_due(self, target: int) -> None:
+    def _play_due(self, target: int) -> list[BagMessage]:
+        """Publish every message not yet published with bag time <= target; those messages."""
+        played = []
         while self.next_message is not None and self.next_message.time_ns <= target:
+            played.append(self.next_message)
             self._publish(self.next_message)
+        return played
 
     @property
     def duration(self) -> float:
