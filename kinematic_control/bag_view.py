@@ -83,8 +83,12 @@ def bag_view(
 
     `run`: the bag as read_bag read it already (the bag is then not read again).
     """
-    robot, recorded = load(bag, robot, run)
-    return export_run(robot, recorded, output, f"{Path(bag).name}: {robot.name}")
+    return write_view(bag, *load(bag, robot, run), output)
+
+
+def write_view(bag: str | Path, robot: RobotModel, run: RecordedRun, output: str | Path) -> tuple[Path, int]:
+    """Write the loaded run's animated scene to `output` (HTML); returns the file and its frame count."""
+    return export_run(robot, run, output, f"{Path(bag).name}: {robot.name}")
 
 
 def serve_view(robot: RobotModel, run: RecordedRun) -> None:
@@ -117,8 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         elif arguments.robot:
             robot = RobotModel.shipped(arguments.robot)
         start = time.monotonic()
-        robot, run = load(arguments.bag, robot)
-        path, frames = export_run(robot, run, output, f"{Path(arguments.bag).name}: {robot.name}")
+        robot, run = load(arguments.bag, robot)  # kept for --serve
+        path, frames = write_view(arguments.bag, robot, run, output)
         size, seconds = path.stat().st_size / 1e6, time.monotonic() - start
         print(f"bag_view: wrote {path} ({size:.1f} MB, {frames} frames, {seconds:.2f} s)")
         if arguments.serve:
