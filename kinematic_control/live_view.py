@@ -156,7 +156,7 @@ class LiveViewNode(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(lambda: LiveViewNode(), args)
+    return run_node(LiveViewNode, args)
 
 
 if __name__ == "__main__":
