@@ -26,7 +26,8 @@ import numpy as np
 
 from kinematic_control import meshcat_server
 from kinematic_control.bags import BagReadError
-from kinematic_control.plot_run import MissingJoints, PlotRunError, Run, read_bag
+from kinematic_control.messages import MissingJoints
+from kinematic_control.plot_run import PlotRunError, Run, read_bag
 from kinematic_control.robot_model import RobotModel, RobotModelError
 from kinematic_control.scene import RecordedRun, RobotScene, SceneRecorder, export_run
 

@@ -190,15 +190,23 @@ def pose_stamped(reference: PoseReference, stamp_ns: int, frame_id: str) -> Pose
     return message
 
 
+class MissingJoints(MessageRejected):
+    """A message lacks joints that were asked for (`missing`, their names)."""
+
+    def __init__(self, what: str, missing: list[str]) -> None:
+        self.missing = missing
+        super().__init__(f"{what} lacks joints {missing}")
+
+
 def joint_indices(names: Sequence[str], joint_names: Sequence[str], what: str) -> list[int]:
     """Where each of `joint_names` is in a message's `names` (which may hold others, in any order).
 
-    A joint missing from `names` raises MessageRejected: "<what> lacks joints [...]".
+    A joint missing from `names` raises MissingJoints (a MessageRejected): "<what> lacks joints [...]".
     """
     index = {name: i for i, name in enumerate(names)}
     missing = [name for name in joint_names if name not in index]
     if missing:
-        raise MessageRejected(f"{what} lacks joints {missing}")
+        raise MissingJoints(what, missing)
     return [index[name] for name in joint_names]
 
 

@@ -41,7 +41,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from kinematic_control.bags import BagReadError, open_bag
-from kinematic_control.messages import MessageRejected, reference_samples, time_ns
+from kinematic_control.messages import MessageRejected, MissingJoints, joint_indices, reference_samples, time_ns
 from kinematic_control.pose_reference import PoseReference
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
@@ -63,14 +63,6 @@ UNBOUNDED = 1e10
 
 class PlotRunError(Exception):
     """A bag that cannot be plotted; the text is the one-line reason."""
-
-
-class MissingJoints(ValueError):
-    """joint_states lacks joints that were asked for (`missing`)."""
-
-    def __init__(self, missing: list[str]) -> None:
-        self.missing = missing
-        super().__init__(f"joint_states lacks the joints {missing}")
 
 
 @dataclass
@@ -98,11 +90,7 @@ class JointSeries:
 
     def positions_in(self, joint_names: list[str]) -> np.ndarray:
         """q (samples, len(joint_names)) in that joint order; MissingJoints if joint_states lacks any."""
-        index = {name: i for i, name in enumerate(self.names)}
-        missing = [name for name in joint_names if name not in index]
-        if missing:
-            raise MissingJoints(missing)
-        return self.positions[:, [index[name] for name in joint_names]]
+        return self.positions[:, joint_indices(self.names, joint_names, "joint_states")]
 
 
 @dataclass
