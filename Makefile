@@ -26,7 +26,7 @@ $(STAMP): requirements.txt requirements-test.txt requirements-interfaces.txt set
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m kinematic_control.demo --output results/example1
+	$(PY) -m graph_tools.demo --output results/example1
 
 test: $(STAMP)
 	$(PY) -m pytest

@@ -7,6 +7,6 @@ Importing the package isolates ROS first (localhost discovery and a ROS_DOMAIN_I
 process's own), so every benchmark process is isolated before rclpy is initialized.
 """
 
-from kinematic_control.isolation import isolate_ros
+from graph_tools.isolation import isolate_ros
 
 DOMAIN_ID = isolate_ros()

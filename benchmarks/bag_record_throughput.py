@@ -1,6 +1,6 @@
 """bag_record's throughput: the highest rate of the KR5's joint_states it records without a drop.
 
-The real `bag_record` executable runs in its own process (kinematic_control.processes,
+The real `bag_record` executable runs in its own process (graph_tools.processes,
 log in results/bag_record_throughput/), recording into an mcap bag one topic per rate,
 `/throughput_<rate>`. This process publishes sensor_msgs/JointState of the KR5 (6 joints:
 name, position, velocity, effort; about 300 bytes of CDR) on them, one rate after the
@@ -42,7 +42,7 @@ from sensor_msgs.msg import JointState
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
 from benchmarks.report import collector_off, render
-from kinematic_control.processes import Process, ros_args, stop
+from graph_tools.processes import Process, ros_args, stop
 
 RATES = (100, 500, 1000, 2000, 5000, 10000, 20000, 30000, 40000, 50000)  # messages per second
 PHASE = 1.5  # s per rate

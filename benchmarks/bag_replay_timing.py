@@ -41,7 +41,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
 from benchmarks.report import collector_off, render
-from kinematic_control.processes import Process, ros_args, stop
+from graph_tools.processes import Process, ros_args, stop
 
 RATES = (1.0, 2.0)  # playback rates
 LEAD = 3.5  # wall seconds of lead-in before the measured window

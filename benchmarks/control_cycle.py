@@ -28,14 +28,14 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import collector_off, render, statistics_us, target
-from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
-from kinematic_control.messages import reference_message, reference_samples
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.tasks import MidpointTask, RelativePositionTask, StackedTask
-from task_publishers.trajectories import Circle
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw, damped_pinv_solve
+from control_core.examples import EXAMPLES, law_for, trajectory_for
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import Circle
+from control_core.tasks import MidpointTask, RelativePositionTask, StackedTask
+from ros_adapters.messages import reference_message, reference_samples
 
 CYCLES = 20_000
 WARMUP = 2_000

@@ -4,7 +4,7 @@ The poses are the forward kinematics of tool0 at random q uniform within the joi
 is solved from the robot's start configuration, as the sim's pose interface solves from its
 current q. Each solve is timed alone with perf_counter_ns, the garbage collector off.
 
-The first row is robot_sim.inverse_kinematics as built. The others solve the same poses with
+The first row is control_core.inverse_kinematics as built. The others solve the same poses with
 one choice changed (the control function F, its linear zone w_tol, the step, the doubled
 rate of the axis terms, the damping eps), which is what the defaults were chosen from.
 
@@ -20,12 +20,12 @@ import numpy as np
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import collector_off, render, target
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import ControlFunction, LinearControl, SaturatedLinearControl
-from kinematic_controller.control_law import KinematicControlLaw
-from robot_sim import inverse_kinematics
-from robot_sim.inverse_kinematics import InverseKinematics
+from control_core import inverse_kinematics
+from control_core.control.control_functions import ControlFunction, LinearControl, SaturatedLinearControl
+from control_core.control.control_law import KinematicControlLaw
+from control_core.inverse_kinematics import InverseKinematics
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
 
 POSES = 200
 SEED = 20261214

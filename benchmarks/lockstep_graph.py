@@ -53,12 +53,12 @@ from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
 from benchmarks.report import render, table, target
-from kinematic_control.examples import EXAMPLES, Example
-from kinematic_control.messages import pose_stamped
+from control_core.examples import EXAMPLES, Example
+from control_core.references.trajectories import Circle, rotation_with_z_along
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import pose_stamped
 from task_publishers.circle import CirclePublisherNode
-from task_publishers.trajectories import Circle, rotation_with_z_along
 
 EXAMPLE = EXAMPLES["example2_linear"]
 STEPS = EXAMPLE.cycles  # 1200 steps of 0.01 s = 12 s of sim time
@@ -436,15 +436,15 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
     from rosgraph_msgs.msg import Clock
     from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-    from kinematic_control.joint_order import JointOrder
-    from kinematic_control.messages import (
+    from control_core.model.robot_model import RobotModel
+    from ros_adapters.joint_order import JointOrder
+    from ros_adapters.messages import (
         float_array,
         reference_message,
         reference_points_message,
         reference_samples,
         time_msg,
     )
-    from kinematic_control.robot_model import RobotModel
 
     robot = RobotModel.shipped(example.sim["robot"])
     q = robot.initial_positions + 0.1

@@ -1,6 +1,6 @@
 """Example 1's closed loop at 1 kHz through separate processes: tick regularity and latency.
 
-Starts, with kinematic_control.processes.Process (logs in results/realtime_loop_1khz/):
+Starts, with graph_tools.processes.Process (logs in results/realtime_loop_1khz/):
 - robot_sim: mode realtime, dt 1 ms (the KR5, ideal velocity interface, limits enforced);
 - kinematic_controller: EXAMPLES['example1_linear'].controller, command_period 1 ms (wall time);
 - constant_pose_publisher: Example 1's parameters (the start pose offset by [-0.3, 0.2, -0.3]).
@@ -62,11 +62,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
 from benchmarks.report import render, statistics_ms, target
-from kinematic_control.examples import EXAMPLES, law_for
-from kinematic_control.messages import reference_samples
-from kinematic_control.processes import Process, ros_args, stop
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.outputs import limit_velocity
+from control_core.control.outputs import limit_velocity
+from control_core.examples import EXAMPLES, law_for
+from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.processes import Process, ros_args, stop
+from ros_adapters.messages import reference_samples
 
 EXAMPLE = EXAMPLES["example1_linear"]
 DT = 0.001

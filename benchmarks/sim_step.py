@@ -8,7 +8,7 @@ the interface under test, so the robot keeps moving through different configurat
 - velocity / position (ideal): u = 0.5 sin(pi t) rad/s, q_d = q_0 + 0.25 sin(pi t) rad;
 - effort: tau = G(q) + K (q_d - q) - B qdot (gravity compensation and a joint PD, computed
   untimed from the state), integrated in 10 sub-steps: 10 aba calls a step;
-- velocity / position with lower_level_control: robot_sim.drives CascadedDrives(robot,
+- velocity / position with lower_level_control: control_core.simulation.drives CascadedDrives(robot,
   DriveGains.for_robot(robot), dt / substeps, model=dynamics.model), sampled at each of the
   10 sub-steps (drive torque with G(q), then aba).
 Each step is timed alone with perf_counter_ns after a warm-up, the garbage collector off.
@@ -28,10 +28,10 @@ import pinocchio as pin
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import collector_off, render, statistics_us
-from kinematic_control.robot_model import RobotModel
-from robot_sim.drives import CascadedDrives, DriveGains
-from robot_sim.dynamics import RigidBodyDynamics
-from robot_sim.simulator import SimulatedRobot
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import RobotModel
+from control_core.simulation.drives import CascadedDrives, DriveGains
+from control_core.simulation.simulator import SimulatedRobot
 
 ROBOT = "kuka_kr5"
 DT = 0.001

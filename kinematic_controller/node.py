@@ -24,9 +24,21 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from kinematic_control.joint_order import JointOrder
-from kinematic_control.manipulability import frame_manipulability
-from kinematic_control.messages import (
+from control_core.control.assembly import build_law, build_output, build_recovery, build_supervisor, task_settings
+from control_core.control.configuration import (
+    CONTROL_FUNCTIONS,
+    TASK_TYPES,
+    TASKS,
+)
+from control_core.control.control_law import DEFAULT_DAMPING, KinematicControlLaw
+from control_core.control.outputs import limit_velocity
+from control_core.model.manipulability import frame_manipulability
+from control_core.model.robot_model import Kinematics
+from control_core.references.pose_reference import PoseReference
+from control_core.references.reference_buffer import ReferenceBuffer
+from control_core.time import seconds
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import (
     MessageRejected,
     float_array,
     joint_reference_samples,
@@ -34,7 +46,7 @@ from kinematic_control.messages import (
     reference_samples,
     time_ns,
 )
-from kinematic_control.node_support import (
+from ros_adapters.node_support import (
     OK,
     ROBOT_PARAMETERS,
     WARN,
@@ -44,18 +56,6 @@ from kinematic_control.node_support import (
     load_robot,
     run_node,
 )
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics
-from kinematic_control.time import seconds
-from kinematic_controller.assembly import build_law, build_output, build_recovery, build_supervisor, task_settings
-from kinematic_controller.configuration import (
-    CONTROL_FUNCTIONS,
-    TASK_TYPES,
-    TASKS,
-)
-from kinematic_controller.control_law import DEFAULT_DAMPING, KinematicControlLaw
-from kinematic_controller.outputs import limit_velocity
-from kinematic_controller.reference_buffer import ReferenceBuffer
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),

@@ -31,8 +31,13 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from kinematic_control.messages import MessageRejected, pose_reference, set_transform, time_msg
-from kinematic_control.node_support import (
+from control_core.inverse_kinematics import InverseKinematics
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.simulation.drives import CascadedDrives, DriveGains
+from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
+from robot_sim.transforms import LinkPair, link_pairs, relative_placements
+from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
+from ros_adapters.node_support import (
     OK,
     ROBOT_PARAMETERS,
     WARN,
@@ -42,11 +47,6 @@ from kinematic_control.node_support import (
     load_robot,
     run_node,
 )
-from robot_sim.drives import CascadedDrives, DriveGains
-from robot_sim.dynamics import RigidBodyDynamics
-from robot_sim.inverse_kinematics import InverseKinematics
-from robot_sim.simulator import CommandRejected, Interface, SimulatedRobot
-from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 
 PARAMETERS = (
     *ROBOT_PARAMETERS,

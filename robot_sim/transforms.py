@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import pinocchio as pin
 
-from kinematic_control.robot_model import RobotModel
+from control_core.model.robot_model import RobotModel
 
 
 class LinkPair(NamedTuple):

@@ -13,12 +13,12 @@ from typing import Any
 import pinocchio as pin
 from sensor_msgs.msg import JointState
 
-from kinematic_control.joint_order import JointOrder
-from kinematic_control.messages import MessageRejected
-from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
-from kinematic_control.robot_model import Kinematics, RobotModelError
+from control_core.model.robot_model import Kinematics, RobotModelError
+from control_core.references.trajectories import ConstantPose, offset_pose
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import MessageRejected
+from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
 from task_publishers.reference_publisher import ReferencePublisherNode, vector
-from task_publishers.trajectories import ConstantPose, offset_pose
 
 PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("position", [0.0, 0.0, 0.0], "s_d [m], or the offset in world axes when relative."),

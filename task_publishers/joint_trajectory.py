@@ -13,11 +13,11 @@ from typing import Any
 
 from trajectory_msgs.msg import JointTrajectory
 
-from kinematic_control.joint_reference import JointReference
-from kinematic_control.messages import joint_reference_points_message
-from kinematic_control.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
+from control_core.references.joint_reference import JointReference
+from control_core.references.trajectories import JointTrajectory as JointTrajectoryCurve
+from ros_adapters.messages import joint_reference_points_message
+from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
 from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
-from task_publishers.trajectories import JointTrajectory as JointTrajectoryCurve
 
 PARAMETERS = (
     *ROBOT_PARAMETERS,

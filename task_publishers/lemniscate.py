@@ -6,14 +6,14 @@ from typing import Any
 
 import numpy as np
 
-from kinematic_control.node_support import ParameterSpec, run_node
+from control_core.references.trajectories import Lemniscate
+from ros_adapters.node_support import ParameterSpec, run_node
 from task_publishers.reference_publisher import (
     ReferencePublisherNode,
     fixed_rotation,
     planar_curve_parameters,
     vector,
 )
-from task_publishers.trajectories import Lemniscate
 
 PARAMETERS = (
     ParameterSpec("size", 0.2, "a [m]: each lobe is a wide, a / 2 high.", minimum=1e-6, maximum=100.0),

@@ -32,11 +32,11 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control.messages import reference_points_message, time_ns
-from kinematic_control.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.time import seconds
-from task_publishers.trajectories import PLANES, Trajectory, rotation_with_z_along
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import PLANES, Trajectory, rotation_with_z_along
+from control_core.time import seconds
+from ros_adapters.messages import reference_points_message, time_ns
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
 
 COMMON_PARAMETERS = (
     ParameterSpec(

@@ -12,9 +12,9 @@ from typing import Any
 
 import pinocchio as pin
 
-from kinematic_control.node_support import ParameterSpec, run_node
+from control_core.references.trajectories import Waypoints
+from ros_adapters.node_support import ParameterSpec, run_node
 from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
-from task_publishers.trajectories import Waypoints
 
 PARAMETERS = (
     TIMES_PARAMETER,

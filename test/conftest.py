@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from kinematic_control.isolation import isolate_ros
+from graph_tools.isolation import isolate_ros
 
 DOMAIN_ID = isolate_ros()  # sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and ROS_DOMAIN_ID
 

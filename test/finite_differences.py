@@ -6,8 +6,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from kinematic_control.robot_model import Kinematics
-from kinematic_controller.tasks import Task
+from control_core.model.robot_model import Kinematics
+from control_core.tasks import Task
 
 STEP = 1e-6
 

@@ -6,7 +6,7 @@ import contextlib
 from collections.abc import Iterator
 from pathlib import Path
 
-from kinematic_control.processes import Process, find_executable, ros_args, stop
+from graph_tools.processes import Process, find_executable, ros_args, stop
 
 __all__ = ["executable", "logs", "ros_args", "running"]
 

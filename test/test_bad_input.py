@@ -12,11 +12,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from std_msgs.msg import Float64MultiArray
 
-from kinematic_control.messages import MessageRejected, pose_reference
-from kinematic_control.robot_model import RobotModel
-from robot_sim.inverse_kinematics import InverseKinematics
+from control_core.inverse_kinematics import InverseKinematics
+from control_core.model.robot_model import RobotModel
+from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
 from robot_sim.node import RobotSimNode
-from robot_sim.simulator import CommandRejected, Interface, SimulatedRobot
+from ros_adapters.messages import MessageRejected, pose_reference
 
 KR5 = RobotModel.shipped("kuka_kr5")
 SPECIAL = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]

@@ -15,10 +15,10 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import String
 
-from kinematic_control import plot_run as plot_run_module
-from kinematic_control.bag_record import BagRecorder
-from kinematic_control.examples import EXAMPLES, run_in_core, settle_time
-from kinematic_control.plot_run import plot_run
+from control_core.examples import EXAMPLES, run_in_core, settle_time
+from graph_tools.plots import plot_run as plot_run_module
+from graph_tools.plots.plot_run import plot_run
+from graph_tools.recording.bag_record import BagRecorder
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
@@ -203,7 +203,7 @@ def test_the_recorder_refuses_an_existing_output(graph, tmp_path):
 def test_the_demo_converges_and_writes_its_results(tmp_path):
     output = tmp_path / "example1"
     result = subprocess.run(
-        [sys.executable, "-m", "kinematic_control.demo", "--output", str(output)],
+        [sys.executable, "-m", "graph_tools.demo", "--output", str(output)],
         cwd=REPO,
         capture_output=True,
         text=True,

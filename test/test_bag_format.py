@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from kinematic_control.bag_record import BagRecorder
+from graph_tools.recording.bag_record import BagRecorder
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 SEPARATOR = "\n" + "=" * 80 + "\n"

@@ -19,8 +19,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import Float64MultiArray
 
-from kinematic_control import bag_repair, plot_run
-from kinematic_control.bag_play import BagReadError, bag_messages
+from graph_tools.plots import plot_run
+from graph_tools.recording import bag_repair
+from graph_tools.recording.bag_play import BagReadError, bag_messages
 
 REPO = Path(__file__).resolve().parents[1]
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -206,12 +207,12 @@ def test_the_command_lines_exit_2_in_one_line_on_a_broken_bag(tmp_path):
     break_bag(bag, "truncated")
     commands = {
         "bag_play": [str(REPO / ".venv/bin/bag_play"), *ros_args(bag=str(bag))],
-        "plot_run": [sys.executable, "-m", "kinematic_control.plot_run", str(bag)],
-        "bag_repair": [sys.executable, "-m", "kinematic_control.bag_repair", str(tmp_path / "nothing"), "x"],
+        "plot_run": [sys.executable, "-m", "graph_tools.plots.plot_run", str(bag)],
+        "bag_repair": [sys.executable, "-m", "graph_tools.recording.bag_repair", str(tmp_path / "nothing"), "x"],
     }
     for name, command in commands.items():
         if not Path(command[0]).exists():
-            command[:1] = [sys.executable, "-m", f"kinematic_control.{name}"]
+            command[:1] = [sys.executable, "-m", {"bag_play": "graph_tools.recording.bag_play"}[name]]
         result = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=60)
         assert result.returncode == 2, (name, result.stdout, result.stderr)
         assert "Traceback" not in result.stderr, result.stderr
@@ -246,7 +247,7 @@ def test_after_a_kill_9_bag_repair_recovers_all_but_the_last_second(tmp_path):
     with pytest.raises(BagReadError):
         list(bag_messages(bag))
     result = subprocess.run(
-        [sys.executable, "-m", "kinematic_control.bag_repair", str(bag), str(repaired)],
+        [sys.executable, "-m", "graph_tools.recording.bag_repair", str(bag), str(repaired)],
         capture_output=True,
         text=True,
         timeout=60,

@@ -200,10 +200,10 @@ def test_installed_code_and_robots_come_from_the_install(workspace: Workspace) -
     """With the run environment, imports resolve into the install, not the source tree or the venv's editable."""
     workspace.require_built()
     probe = (
-        "import json, kinematic_control, kinematic_controller, robot_sim, task_publishers\n"
-        "from kinematic_control import robots\n"
+        "import json, control_core, ros_adapters, graph_tools, kinematic_controller, robot_sim, task_publishers\n"
+        "from control_core.model import robots\n"
         "print(json.dumps({m.__name__: m.__file__ for m in "
-        "(kinematic_control, kinematic_controller, robot_sim, task_publishers)} "
+        "(control_core, ros_adapters, graph_tools, kinematic_controller, robot_sim, task_publishers)} "
         "| {'urdf': str(robots.urdf_path('kuka_kr5'))}))\n"
     )
     result = subprocess.run(

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from kinematic_controller.configuration import CONTROL_FUNCTIONS, make_control_function
-from kinematic_controller.control_functions import (
+from control_core.control.configuration import CONTROL_FUNCTIONS, make_control_function
+from control_core.control.control_functions import (
     ArctanControl,
     LinearControl,
     PowerControl,

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl, SaturatedLinearControl
-from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.tasks import PoseTask
+from control_core.control.control_functions import LinearControl, SaturatedLinearControl
+from control_core.control.control_law import KinematicControlLaw, damped_pinv_solve
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.tasks import PoseTask
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
 CONTROL_FUNCTIONS = [LinearControl(2.0), LinearControl(np.array([1.0, 3.0])), SaturatedLinearControl(0.25, 0.01)]

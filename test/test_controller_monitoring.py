@@ -11,12 +11,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from test_singularity import inward_along_the_lost_directions, straight_elbows
 
-from kinematic_control.examples import EXAMPLES
-from kinematic_control.manipulability import frame_manipulability
-from kinematic_control.robot_model import Kinematics, RobotModel
+from control_core.control.priorities import JointCentring, PrioritizedControlLaw
+from control_core.control.singularity import AdaptiveDampingLaw
+from control_core.examples import EXAMPLES
+from control_core.model.manipulability import frame_manipulability
+from control_core.model.robot_model import Kinematics, RobotModel
 from kinematic_controller.node import KinematicControllerNode
-from kinematic_controller.priorities import JointCentring, PrioritizedControlLaw
-from kinematic_controller.singularity import AdaptiveDampingLaw
 from robot_sim.node import RobotSimNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
 

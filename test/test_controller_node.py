@@ -11,14 +11,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control.messages import pose_stamped, reference_message
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw
+from control_core.control.outputs import limit_velocity
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.tasks import PoseTask
 from kinematic_controller.node import KinematicControllerNode
-from kinematic_controller.outputs import limit_velocity
-from kinematic_controller.tasks import PoseTask
+from ros_adapters.messages import pose_stamped, reference_message
 
 KR5 = RobotModel.shipped("kuka_kr5")
 

@@ -6,12 +6,12 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
-from kinematic_control.examples import EXAMPLES
-from kinematic_control.messages import pose_stamped
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
+from control_core.examples import EXAMPLES
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import pose_stamped
 from task_publishers.constant_pose import ConstantPosePublisherNode
 
 EXAMPLE = EXAMPLES["example1_linear"]

@@ -7,14 +7,14 @@ import pytest
 import uaibot as ub
 import uaibot_reference
 
-from kinematic_control.closed_loop import ClosedLoopRun, run_closed_loop
-from kinematic_control.examples import settle_time
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw
-from kinematic_controller.tasks import MidpointTask, RelativePositionTask, StackedTask
-from robot_sim.simulator import SimulatedRobot
-from task_publishers.trajectories import Circle
+from control_core.closed_loop import ClosedLoopRun, run_closed_loop
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw
+from control_core.examples import settle_time
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.trajectories import Circle
+from control_core.simulation.simulator import SimulatedRobot
+from control_core.tasks import MidpointTask, RelativePositionTask, StackedTask
 
 LEFT_START = [2.63894549, -0.12686379, -0.0784082]  # the course's left_arm, E
 RIGHT_START = [0.50289982, -0.12686379, -0.0784082]  # the course's right_arm, D

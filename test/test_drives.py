@@ -1,4 +1,4 @@
-"""robot_sim.drives: cascaded joint drives (position P, velocity PI, anti-windup, gravity feedforward).
+"""control_core.simulation.drives: cascaded joint drives (position P, velocity PI, anti-windup, gravity feedforward).
 
 Measured on two_link_planar (1 kg point masses, l = 1 m, real gravity) whose dynamics are
 integrated here with pinocchio directly (qdd = ABA(q, qd, tau), semi-implicit Euler), commands
@@ -17,10 +17,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematic_control import robots
-from kinematic_control.robot_model import RobotModel
-from robot_sim import drives as drives_module
-from robot_sim.drives import CascadedDrives, DriveGains, default_gains, drives_directory
+from control_core.model import robots
+from control_core.model.robot_model import RobotModel
+from control_core.simulation import drives as drives_module
+from control_core.simulation.drives import CascadedDrives, DriveGains, default_gains, drives_directory
 
 DT = 0.01
 SUBSTEPS = 10

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kinematic_control.robot_model import RobotModel
-from kinematic_controller.joint_control import ComputedTorqueControl, PControl, PDControl
-from robot_sim.dynamics import RigidBodyDynamics, reflected_rotor_inertia
-from robot_sim.simulator import SimulatedRobot
+from control_core.control.joint_control import ComputedTorqueControl, PControl, PDControl
+from control_core.model.dynamics import RigidBodyDynamics, reflected_rotor_inertia
+from control_core.model.robot_model import RobotModel
+from control_core.simulation.simulator import SimulatedRobot
 
 G_ACC = 9.81
 M1 = M2 = 1.0

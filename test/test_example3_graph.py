@@ -11,9 +11,9 @@ import uaibot_reference
 from graph import parameters
 from sensor_msgs.msg import JointState
 
-from kinematic_control.messages import time_ns
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import time_ns
 from task_publishers.circle import CirclePublisherNode
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "darwin_mini_example3.yaml"

@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from kinematic_control.closed_loop import run_closed_loop
-from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.configuration import make_task
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw
-from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
-from robot_sim.simulator import SimulatedRobot
+from control_core.closed_loop import run_closed_loop
+from control_core.control.configuration import make_task
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw
+from control_core.control.failure_detection import RecoveringLaw, StallDetector
+from control_core.examples import EXAMPLES, law_for, trajectory_for
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.simulation.simulator import SimulatedRobot
 
 DT = 0.01
 

@@ -9,10 +9,10 @@ from graph import Graph
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from kinematic_control.examples import EXAMPLES, run_in_core
-from kinematic_control.messages import time_ns
+from control_core.examples import EXAMPLES, run_in_core
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import time_ns
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
 

@@ -7,11 +7,11 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
-from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
-from kinematic_control.messages import pose_stamped, time_ns
-from kinematic_control.robot_model import Kinematics, RobotModel
+from control_core.examples import EXAMPLES, law_for, trajectory_for
+from control_core.model.robot_model import Kinematics, RobotModel
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import pose_stamped, time_ns
 from task_publishers.constant_pose import ConstantPosePublisherNode
 
 EXAMPLE = EXAMPLES["example1_linear"]

@@ -12,9 +12,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import RobotModel, UnknownFrame
-from robot_sim.inverse_kinematics import InverseKinematics
+from control_core.inverse_kinematics import InverseKinematics
+from control_core.model.robot_model import RobotModel, UnknownFrame
+from control_core.references.pose_reference import PoseReference
 
 SEED = 20261214
 POSES = 1000  # >= 200 asked; 1000 resolve a 99 % rate better and take a few seconds

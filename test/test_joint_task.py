@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from finite_differences import numeric_feedforward, numeric_jacobian
 
-from kinematic_control.joint_reference import JointReference
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw
-from kinematic_controller.tasks import JointTask
-from task_publishers.trajectories import JointTrajectory
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.joint_reference import JointReference
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import JointTrajectory
+from control_core.tasks import JointTask
 
 
 @pytest.mark.parametrize("robot_name", ["kuka_kr5", "two_link_planar"])

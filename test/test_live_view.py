@@ -16,12 +16,12 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control import meshcat_server
-from kinematic_control.live_view import LiveViewNode
-from kinematic_control.messages import pose_stamped, reference_message
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_control.scene import END_EFFECTOR_PATH, REFERENCE_PATH, TARGET
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from graph_tools.views import meshcat_server
+from graph_tools.views.live_view import LiveViewNode
+from graph_tools.views.scene import END_EFFECTOR_PATH, REFERENCE_PATH, TARGET
+from ros_adapters.messages import pose_stamped, reference_message
 
 ROBOT = RobotModel.shipped("kuka_kr5")
 LINK_6 = "meshcat/robot/visuals/link_6_0"
@@ -141,7 +141,7 @@ def process_alive(pid: int) -> bool:
 @pytest.mark.process
 def test_the_server_ends_when_its_parent_is_killed():
     script = (
-        "from kinematic_control import meshcat_server; import time; "
+        "from graph_tools.views import meshcat_server; import time; "
         "print(meshcat_server.start().server_proc.pid, flush=True); time.sleep(60)"
     )
     parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)

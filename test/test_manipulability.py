@@ -7,13 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematic_control.manipulability import (
+from control_core.model.manipulability import (
     JacobianShapeError,
     frame_manipulability,
     velocity_ellipsoid,
     yoshikawa,
 )
-from kinematic_control.robot_model import Kinematics, RobotModel
+from control_core.model.robot_model import Kinematics, RobotModel
 
 angles = st.floats(min_value=-np.pi, max_value=np.pi, allow_nan=False)
 

@@ -84,7 +84,7 @@ def test_an_executable_with_a_bad_parameter_exits_with_one_line_reason(executabl
 
 
 def test_every_control_function_is_chosen_and_shaped_from_parameters(graph):
-    from kinematic_controller.control_functions import ArctanControl, PowerControl
+    from control_core.control.control_functions import ArctanControl, PowerControl
 
     controller = graph.add(KinematicControllerNode, control_function="arctan", gain=0.5, sharpness=20.0)
     assert isinstance(controller.law.control_function, ArctanControl)

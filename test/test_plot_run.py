@@ -10,8 +10,8 @@ from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 from test_bag_and_plot import recorded_run  # noqa: F401 (the module fixture)
 
-from kinematic_control import plot_run as plot_run_module
-from kinematic_control.plot_run import figure_paths, plot_run
+from graph_tools.plots import plot_run as plot_run_module
+from graph_tools.plots.plot_run import figure_paths, plot_run
 
 PNG = b"\x89PNG\r\n\x1a\n"
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

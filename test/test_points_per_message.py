@@ -12,9 +12,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from kinematic_control.examples import EXAMPLES
-from kinematic_control.messages import joint_reference_samples, reference_samples, time_msg
-from kinematic_control.robot_model import RobotModel
+from control_core.examples import EXAMPLES
+from control_core.model.robot_model import RobotModel
+from ros_adapters.messages import joint_reference_samples, reference_samples, time_msg
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.joint_trajectory import JointTrajectoryPublisherNode
 

@@ -7,12 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kinematic_control.closed_loop import ClosedLoopRun, run_closed_loop
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.priorities import (
+from control_core.closed_loop import ClosedLoopRun, run_closed_loop
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw, damped_pinv_solve
+from control_core.control.priorities import (
     JointCentring,
     LimitDistance,
     Manipulability,
@@ -20,10 +18,12 @@ from kinematic_controller.priorities import (
     SecondaryObjective,
     row_space_basis,
 )
-from kinematic_controller.singularity import AdaptiveDamping, AdaptiveDampingLaw
-from kinematic_controller.tasks import PoseTask
-from robot_sim.simulator import SimulatedRobot
-from task_publishers.trajectories import offset_pose
+from control_core.control.singularity import AdaptiveDamping, AdaptiveDampingLaw
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import offset_pose
+from control_core.simulation.simulator import SimulatedRobot
+from control_core.tasks import PoseTask
 
 DT, EPS, GAIN = 0.01, 1e-3, 2.0
 #: Near the elbow singularity (q3 = -1.5: sigma_min(J_v) = 0.041, w = 0.0032), wrist off centre.

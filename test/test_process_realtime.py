@@ -11,10 +11,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from processes import logs, ros_args, running
 from sensor_msgs.msg import JointState
 
-from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
-from kinematic_control.messages import time_ns
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_control.time import seconds
+from control_core.examples import EXAMPLES, law_for, trajectory_for
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.time import seconds
+from ros_adapters.messages import time_ns
 
 pytestmark = pytest.mark.process
 

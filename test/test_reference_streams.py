@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control.messages import reference_message
-from kinematic_control.pose_reference import PoseReference
+from control_core.references.pose_reference import PoseReference
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import reference_message
 from task_publishers.joint_trajectory import JointTrajectoryPublisherNode
 from task_publishers.lemniscate import LemniscatePublisherNode
 from task_publishers.waypoints import WaypointsPublisherNode

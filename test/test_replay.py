@@ -15,12 +15,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from kinematic_control.bag_play import BagMessage, BagPlayer, bag_messages
-from kinematic_control.bag_record import BagRecorder
-from kinematic_control.examples import EXAMPLES
-from kinematic_control.messages import reference_samples, time_ns
+from control_core.examples import EXAMPLES
+from graph_tools.recording.bag_play import BagMessage, BagPlayer, bag_messages
+from graph_tools.recording.bag_record import BagRecorder
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import reference_samples, time_ns
 from task_publishers.circle import CirclePublisherNode
 
 EXAMPLE = EXAMPLES["example2_linear"]  # the circle

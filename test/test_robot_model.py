@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import uaibot as ub
 
-from kinematic_control import robots
-from kinematic_control.robot_model import Kinematics, RobotModel, RobotModelError, UnknownFrame
+from control_core.model import robots
+from control_core.model.robot_model import Kinematics, RobotModel, RobotModelError, UnknownFrame
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from kinematic_control.robot_model import RobotModel
+from control_core.model.robot_model import RobotModel
+from control_core.simulation.simulator import CommandRejected, SimulatedRobot
 from robot_sim.node import RobotSimNode
-from robot_sim.simulator import CommandRejected, SimulatedRobot
 
 KR5 = RobotModel.shipped("kuka_kr5")
 

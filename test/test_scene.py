@@ -1,4 +1,4 @@
-"""The 3D scene (kinematic_control.scene) and bag_view: robot visuals at FK, target, paths, HTML."""
+"""The 3D scene (graph_tools.views.scene) and bag_view: robot visuals at FK, target, paths, HTML."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ import umsgpack
 from browser import orange_pixels, screenshot
 from test_bag_and_plot import recorded_run  # noqa: F401 (the module fixture)
 
-from kinematic_control import bag_view as bag_view_module
-from kinematic_control import robots
-from kinematic_control.bag_view import BagViewError, bag_view
-from kinematic_control.robot_model import RobotModel
-from kinematic_control.scene import (
+from control_core.model import robots
+from control_core.model.robot_model import RobotModel
+from graph_tools.views import bag_view as bag_view_module
+from graph_tools.views.bag_view import BagViewError, bag_view
+from graph_tools.views.scene import (
     END_EFFECTOR_PATH,
     PATH_RESOLUTION,
     REFERENCE_PATH,

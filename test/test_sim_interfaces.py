@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematic_control.robot_model import RobotModel
-from robot_sim.dynamics import RigidBodyDynamics
-from robot_sim.simulator import CommandRejected, Interface, SimulatedRobot
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import RobotModel
+from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
 
 KR5 = RobotModel.shipped("kuka_kr5")
 PLANAR = RobotModel.shipped("two_link_planar")
@@ -143,7 +143,7 @@ def test_any_command_leaves_the_state_finite_and_within_limits(interface, values
 
 
 def drives_sim(robot=PLANAR) -> SimulatedRobot:
-    from robot_sim.drives import CascadedDrives, DriveGains
+    from control_core.simulation.drives import CascadedDrives, DriveGains
 
     dynamics = RigidBodyDynamics(robot)
     drives = CascadedDrives(robot, DriveGains.for_robot(robot), 0.01 / dynamics.substeps, model=dynamics.model)

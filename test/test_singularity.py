@@ -8,21 +8,21 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematic_control.closed_loop import ClosedLoopRun, run_closed_loop
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.control_functions import LinearControl
-from kinematic_controller.control_law import KinematicControlLaw, damped_pinv_solve
-from kinematic_controller.failure_detection import RecoveringLaw, StallDetector
-from kinematic_controller.singularity import (
+from control_core.closed_loop import ClosedLoopRun, run_closed_loop
+from control_core.control.control_functions import LinearControl
+from control_core.control.control_law import KinematicControlLaw, damped_pinv_solve
+from control_core.control.failure_detection import RecoveringLaw, StallDetector
+from control_core.control.singularity import (
     AdaptiveDamping,
     AdaptiveDampingLaw,
     SingularityDiagnostics,
     smallest_singular_value,
 )
-from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
-from robot_sim.simulator import SimulatedRobot
-from task_publishers.trajectories import Circle, ConstantPose, offset_pose
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import Circle, ConstantPose, offset_pose
+from control_core.simulation.simulator import SimulatedRobot
+from control_core.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask, Task
 
 DT, EPS_0 = 0.01, 1e-3
 #: A configuration away from singularities: sigma_min of the tool's J_geo = 0.133.
@@ -390,7 +390,10 @@ def kr5_target_in_the_lost_direction(robot: RobotModel, turn: float = 0.5) -> Po
 
 def test_kr5_at_q5_0_error_in_the_lost_direction_stalls_the_adaptive_law_and_the_remedy_escapes(kr5):
     """UAIBot's q0, a target 0.21 m along x and turned 0.5 rad so that J_r^T r = 1e-16 (|r| = 0.272):
-    the adaptive law (1e-3, 0.1, 0.05) commands |u| <= 1e-15 and |r| stays put for 10 s. With
+    the adaptive law (1e-3, 0.1, 0.05) commands |u| of rounding size and |r| stays put for 10 s
+    (|u| starts at 1.5e-15 and rounding grows along the stall's unstable mode: 1e-15 for 10 s on
+    one CPU, 4.5e-9 at 10 s on an AMD EPYC; either is nothing beside the K |r| = 0.54 rad/s a
+    reachable error of that size gets, so the bound is 1e-6). With
     the failure detection's remedy around it: stalled at 1.0 s, a 0.5 s random motion, then
     every |r_i| < 1e-3 from 4.6 to 5.6 s (seeds 0..4), 3.3e-5 at 20 s. (The constant eps = 1e-3
     law, for which this stall is unstable, got out here by amplifying rounding, 1e-3 at 3.3 s:
@@ -406,7 +409,8 @@ def test_kr5_at_q5_0_error_in_the_lost_direction_stalls_the_adaptive_law_and_the
     run = run_closed_loop(
         AdaptiveDampingLaw(task, LinearControl(2.0), rule), SimulatedRobot(kr5, DT), target.sample, 1000
     )
-    assert np.abs(run.commands).max() < 1e-12 and errors(run)[-1] == pytest.approx(errors(run)[0], rel=1e-9)
+    assert np.abs(run.commands[0]).max() < 1e-14, "the first command is not of rounding size"
+    assert np.abs(run.commands).max() < 1e-6 and errors(run)[-1] == pytest.approx(errors(run)[0], rel=1e-9)
     for seed in range(5):
         law = RecoveringLaw(AdaptiveDampingLaw(task, LinearControl(2.0), rule), stall_detector(), 0.5, 1.0, seed)
         final = run_closed_loop(law, SimulatedRobot(kr5, DT), target.sample, 1000).task_values[-1]

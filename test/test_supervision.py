@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinematic_control.examples import EXAMPLES, law_for, trajectory_for
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.supervision import Sphere, Supervisor
-from robot_sim.simulator import SimulatedRobot
+from control_core.control.supervision import Sphere, Supervisor
+from control_core.examples import EXAMPLES, law_for, trajectory_for
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.simulation.simulator import SimulatedRobot
 
 DT = 0.01
 KR5 = RobotModel.shipped("kuka_kr5")

@@ -7,11 +7,11 @@ import pinocchio as pin
 import pytest
 from finite_differences import numeric_feedforward, numeric_jacobian
 
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from kinematic_controller.configuration import make_task
-from kinematic_controller.tasks import PoseTask
-from task_publishers.trajectories import Circle
+from control_core.control.configuration import make_task
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from control_core.references.trajectories import Circle
+from control_core.tasks import PoseTask
 
 
 class MovingPose:

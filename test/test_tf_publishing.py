@@ -8,7 +8,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Float64MultiArray
 
-from kinematic_control.robot_model import Kinematics, RobotModel
+from control_core.model.robot_model import Kinematics, RobotModel
 from robot_sim.node import RobotSimNode
 
 tf2_msgs = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is built during set-up (interfaces/)")
@@ -53,7 +53,7 @@ def test_a_recorded_bag_carries_tf_and_tf_static_decodable_with_rosbags(graph, t
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
-    from kinematic_control.bag_record import BagRecorder
+    from graph_tools.recording.bag_record import BagRecorder
 
     recorder = graph.add(BagRecorder, output=str(tmp_path / "bag"))
     sim = graph.add(RobotSimNode, mode="realtime")

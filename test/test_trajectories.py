@@ -9,8 +9,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinematic_control.joint_reference import JointReference
-from task_publishers.trajectories import JointTrajectory, Lemniscate, Waypoints, minimum_jerk
+from control_core.references.joint_reference import JointReference
+from control_core.references.trajectories import JointTrajectory, Lemniscate, Waypoints, minimum_jerk
 
 STEP = 1e-6
 SEEDS = range(5)

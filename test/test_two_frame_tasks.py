@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from finite_differences import numeric_feedforward, numeric_jacobian
 
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel, UnknownFrame
-from kinematic_controller.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask
+from control_core.model.robot_model import Kinematics, RobotModel, UnknownFrame
+from control_core.references.pose_reference import PoseReference
+from control_core.tasks import MidpointTask, PoseTask, RelativePositionTask, StackedTask
 
 #: (robot, frame_a, frame_b): both hands of the two arms, and two frames on one KR5 chain,
 #: where the Jacobians share columns.

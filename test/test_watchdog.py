@@ -15,11 +15,11 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from kinematic_control.messages import pose_stamped, time_ns
-from kinematic_control.pose_reference import PoseReference
-from kinematic_control.robot_model import Kinematics, RobotModel
-from robot_sim.dynamics import RigidBodyDynamics
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import pose_stamped, time_ns
 
 COMMAND_TIMEOUT = 0.1  # [s]
 DT = 0.01  # [s], the sim's step and the command period

@@ -1,0 +1,163 @@
+"""live_view: the robot, its target frame and the paths in the browser, live.
+
+Subscribes `joint_states` (the robot's pose), `reference` (the target frame H_d and the
+reference path) and `target_pose` (a constant target), and draws them in a meshcat scene
+(graph_tools.views.scene) at most `rate` times per wall second. It starts meshcat's server
+on 127.0.0.1 (graph_tools.views.meshcat_server) and logs the page to open,
+http://127.0.0.1:7000/static/ (the next free port if that one is taken); with `zmq_url` it
+draws on a server already running instead, and with `serve:=false` it keeps the scene
+without a server (tests). The robot comes from the same parameters as the other nodes'.
+
+    live_view --ros-args -p robot:=kuka_kr5
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import rclpy.clock
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from control_core.references.pose_reference import PoseReference
+from graph_tools.views import meshcat_server
+from graph_tools.views.scene import RobotScene, SceneRecorder
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import MessageRejected, pose_reference, reference_samples
+from ros_adapters.node_support import (
+    OK,
+    ROBOT_PARAMETERS,
+    WARN,
+    ConfiguredNode,
+    Diagnostics,
+    ParameterSpec,
+    load_robot,
+    run_node,
+)
+
+PARAMETERS = (
+    *ROBOT_PARAMETERS,
+    ParameterSpec(
+        "end_effector_frame", "", "The frame whose path is drawn; empty: the robot's last frame.", read_only=True
+    ),
+    ParameterSpec(
+        "rate", 30.0, "Scene updates per wall second, at most [Hz].", minimum=0.1, maximum=240.0, read_only=True
+    ),
+    ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
+    ParameterSpec("serve", True, "Start a meshcat server on 127.0.0.1; false: keep the scene only.", read_only=True),
+    ParameterSpec(
+        "zmq_url", "", "A running meshcat server's ZeroMQ address (tcp://127.0.0.1:6000) to draw on.", read_only=True
+    ),
+)
+
+
+class LiveViewNode(ConfiguredNode):
+    """joint_states, reference and target_pose into a meshcat scene, at a bounded rate."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        self.window = None
+        super().__init__("live_view", PARAMETERS, **kwargs)
+        values = self.parameter_values
+        if values["zmq_url"]:
+            self.window = meshcat_server.connect(values["zmq_url"])
+        elif values["serve"]:
+            self.window = meshcat_server.start()
+        self.scene = RobotScene(
+            self.robot, SceneRecorder(forward_to=self.window), self.end_effector_frame, values["path_length"]
+        )
+        self.joint_order = JointOrder(self.robot.joint_names)
+        self.pending_positions: np.ndarray | None = None
+        self.pending_targets: list[PoseReference] = []
+        self.states = self.updates = 0
+        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0}
+        self.last_rejection = ""
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, 1)
+        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
+        self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
+        self.timer = self.create_timer(1.0 / values["rate"], self.update, clock=rclpy.clock.Clock())
+        self.diagnostics = Diagnostics(self, self.report)
+        if self.url:
+            self.get_logger().info(f"live view of {self.robot.name}: open {self.url}")
+
+    @property
+    def url(self) -> str | None:
+        """The page to open, None without a server."""
+        return self.scene.recorder.web_url
+
+    def configure(self, values: dict[str, Any]) -> None:
+        if not hasattr(self, "robot"):
+            self.robot = load_robot(values)
+            self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
+            try:
+                self.robot.frame_id(self.end_effector_frame)
+            except ValueError as error:
+                raise ValueError(f"end_effector_frame: {error}") from error
+            if values["path_length"] < 2:
+                raise ValueError(f"path_length must be at least 2, got {values['path_length']}")
+
+    def _refuse(self, topic: str, reason: str) -> None:
+        self.rejected[topic] += 1
+        self.last_rejection = f"{topic}: {reason}"
+        self.get_logger().warning(f"{topic} refused: {reason}", throttle_duration_sec=1.0)
+
+    def on_joint_states(self, message: JointState) -> None:
+        try:
+            self.pending_positions = self.joint_order.positions(message)
+        except MessageRejected as error:
+            self._refuse("joint_states", str(error))
+            return
+        self.states += 1
+
+    def on_reference(self, message: MultiDOFJointTrajectory) -> None:
+        try:
+            self.pending_targets += [sample for _, sample in reference_samples(message)]
+        except MessageRejected as error:
+            self._refuse("reference", str(error))
+
+    def on_target_pose(self, message: PoseStamped) -> None:
+        try:
+            self.pending_targets.append(pose_reference(message.pose))
+        except MessageRejected as error:
+            self._refuse("target_pose", str(error))
+
+    def update(self) -> None:
+        """Draw what came since the last update: the newest q, every target sample's position."""
+        if self.pending_positions is None and not self.pending_targets:
+            return
+        if self.pending_positions is not None:
+            self.scene.show(self.pending_positions, trace=True)
+            self.pending_positions = None
+        if self.pending_targets:
+            *passed, newest = self.pending_targets
+            for target in passed:
+                self.scene.add_reference_point(target.position)
+            self.scene.show_target(newest.rotation, newest.position, trace=True)
+            self.pending_targets = []
+        self.scene.draw_paths()
+        self.updates += 1
+
+    def report(self) -> tuple[int, str, dict[str, Any]]:
+        values = {
+            "url": self.url or "(no server)",
+            "joint_states": self.states,
+            "updates": self.updates,
+            **{f"rejected_{topic}": count for topic, count in self.rejected.items()},
+            "last_rejection": self.last_rejection,
+        }
+        if not self.states:
+            return WARN, "waiting for joint_states", values
+        return OK, "showing", values
+
+    def destroy_node(self) -> None:
+        meshcat_server.stop(self.window)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(LiveViewNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,1 +1,0 @@
-"""Shared parts of kinematic_control: the robot model, references, ROS conversions."""

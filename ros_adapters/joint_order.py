@@ -1,0 +1,37 @@
+"""Joint vectors from sensor_msgs/JointState in the model's joint order."""
+
+from __future__ import annotations
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from ros_adapters.messages import MessageRejected, joint_indices
+
+
+class JointOrder:
+    """Maps a JointState's named positions onto the model's joint order.
+
+    Joints the model does not have are ignored (a gripper, another arm); a model joint
+    missing from the message is refused.
+    """
+
+    def __init__(self, joint_names: list[str]) -> None:
+        self.joint_names = list(joint_names)
+        self._cache: tuple[tuple[str, ...], np.ndarray] | None = None
+
+    def positions(self, message: JointState) -> np.ndarray:
+        return self._read(message, message.position, "positions")
+
+    def velocities(self, message: JointState) -> np.ndarray:
+        return self._read(message, message.velocity, "velocities")
+
+    def _read(self, message: JointState, values: object, what: str) -> np.ndarray:
+        names = tuple(message.name)
+        if len(values) != len(names):
+            raise MessageRejected(f"joint_states has {len(names)} names and {len(values)} {what}")
+        if self._cache is None or self._cache[0] != names:
+            self._cache = (names, np.array(joint_indices(names, self.joint_names, "joint_states")))
+        vector = np.asarray(values, dtype=float)[self._cache[1]]
+        if not np.all(np.isfinite(vector)):
+            raise MessageRejected(f"joint_states has non-finite {what}")
+        return vector
