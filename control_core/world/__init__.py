@@ -1,0 +1,1 @@
+"""control_core/world: the static objects around the robot (description, coal geometry)."""
