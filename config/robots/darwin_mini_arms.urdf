@@ -41,6 +41,8 @@
      segment. No joint damping, friction or rotor inertia. -->
 <robot name="darwin_mini_arms">
   <!-- Visuals: each arm link the cylinder of its inertia below, a torso box between the shoulders; drawing only. -->
+  <!-- Collisions: the same primitives as the visuals, for collision checks against the world
+       (control_core/planning); they leave the kinematic and inertial model unchanged. -->
   <material name="darwin_blue"><color rgba="0.15 0.35 0.8 1.0"/></material>
   <material name="darwin_grey"><color rgba="0.35 0.35 0.35 1.0"/></material>
   <link name="base_link">
@@ -49,6 +51,10 @@
       <geometry><box size="0.12 0.2 0.2"/></geometry>
       <material name="darwin_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.72" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.2 0.2"/></geometry>
+    </collision>
   </link>
   <!-- left arm: the course's left_arm, E = uaibot's list_of_objects[1] ("__arm_right") -->
   <joint name="left_arm_base_joint" type="fixed">
@@ -76,6 +82,10 @@
       <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.025 0 0.04" rpy="0 0.5585993153435624 0"/>
+      <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
+    </collision>
   </link>
   <joint name="left_joint_2" type="revolute">
     <parent link="left_link_1"/>
@@ -96,6 +106,10 @@
       <geometry><cylinder radius="0.03" length="0.18"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.09 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+    </collision>
   </link>
   <joint name="left_joint_3" type="revolute">
     <parent link="left_link_2"/>
@@ -116,6 +130,10 @@
       <geometry><cylinder radius="0.03" length="0.23"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.115 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.23"/></geometry>
+    </collision>
   </link>
   <joint name="left_hand_joint" type="fixed">
     <parent link="left_link_3"/>
@@ -149,6 +167,10 @@
       <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.025 0 0.04" rpy="0 0.5585993153435624 0"/>
+      <geometry><cylinder radius="0.03" length="0.0943"/></geometry>
+    </collision>
   </link>
   <joint name="right_joint_2" type="revolute">
     <parent link="right_link_1"/>
@@ -169,6 +191,10 @@
       <geometry><cylinder radius="0.03" length="0.18"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.09 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+    </collision>
   </link>
   <joint name="right_joint_3" type="revolute">
     <parent link="right_link_2"/>
@@ -189,6 +215,10 @@
       <geometry><cylinder radius="0.03" length="0.23"/></geometry>
       <material name="darwin_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.115 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.23"/></geometry>
+    </collision>
   </link>
   <joint name="right_hand_joint" type="fixed">
     <parent link="right_link_3"/>

@@ -37,6 +37,8 @@
      (checked over random configurations in test/test_dynamics.py). -->
 <robot name="kuka_kr5" xmlns:drake="http://drake.mit.edu">
   <!-- Visuals: the solids of the inertias below (and the fixed base's box), KUKA orange; drawing only. -->
+  <!-- Collisions: the same primitives as the visuals, for collision checks against the world
+       (control_core/planning); they leave the kinematic and inertial model unchanged. -->
   <material name="kuka_orange"><color rgba="1.0 0.4 0.0 1.0"/></material>
   <material name="kuka_grey"><color rgba="0.3 0.3 0.3 1.0"/></material>
   <link name="base_link">
@@ -45,6 +47,10 @@
       <geometry><box size="0.2 0.2 0.1"/></geometry>
       <material name="kuka_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.2 0.1"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a1" type="revolute">
     <parent link="base_link"/>
@@ -66,6 +72,10 @@
       <geometry><cylinder radius="0.09" length="0.3433"/></geometry>
       <material name="kuka_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.0375 0 0.1675" rpy="0 0.22024872339068896 0"/>
+      <geometry><cylinder radius="0.09" length="0.3433"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a2" type="revolute">
     <parent link="link_1"/>
@@ -87,6 +97,10 @@
       <geometry><box size="0.365 0.1 0.12"/></geometry>
       <material name="kuka_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.1825 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.365 0.1 0.12"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a3" type="revolute">
     <parent link="link_2"/>
@@ -108,6 +122,10 @@
       <geometry><box size="0.15 0.12 0.12"/></geometry>
       <material name="kuka_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.045 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.15 0.12 0.12"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a4" type="revolute">
     <parent link="link_3"/>
@@ -129,6 +147,10 @@
       <geometry><cylinder radius="0.05" length="0.405"/></geometry>
       <material name="kuka_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.2025" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.405"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a5" type="revolute">
     <parent link="link_4"/>
@@ -150,6 +172,10 @@
       <geometry><cylinder radius="0.045" length="0.1"/></geometry>
       <material name="kuka_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+    </collision>
   </link>
   <joint name="joint_a6" type="revolute">
     <parent link="link_5"/>
@@ -171,6 +197,10 @@
       <geometry><cylinder radius="0.03" length="0.08"/></geometry>
       <material name="kuka_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="tool0_joint" type="fixed">
     <parent link="link_6"/>

@@ -8,6 +8,8 @@
      Limits are not in the notes: joints turn freely within +-pi, at up to 10 rad/s and 100 N m. -->
 <robot name="two_link_planar">
   <!-- Visuals: each link a rod along its 1 m segment, each point mass a ball; drawing only. -->
+  <!-- Collisions: the same primitives as the visuals, for collision checks against the world
+       (control_core/planning); they leave the kinematic and inertial model unchanged. -->
   <material name="link_blue"><color rgba="0.2 0.4 0.9 1.0"/></material>
   <material name="mass_red"><color rgba="0.85 0.15 0.1 1.0"/></material>
   <link name="base_link"/>
@@ -35,11 +37,19 @@
       <geometry><cylinder radius="0.04" length="1.0"/></geometry>
       <material name="link_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+    </collision>
     <visual>
       <origin xyz="1 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.08"/></geometry>
       <material name="mass_red"/>
     </visual>
+    <collision>
+      <origin xyz="1 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
@@ -59,11 +69,19 @@
       <geometry><cylinder radius="0.04" length="1.0"/></geometry>
       <material name="link_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+    </collision>
     <visual>
       <origin xyz="1 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.08"/></geometry>
       <material name="mass_red"/>
     </visual>
+    <collision>
+      <origin xyz="1 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="tip_joint" type="fixed">
     <parent link="link_2"/>

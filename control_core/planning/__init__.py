@@ -1,0 +1,1 @@
+"""control_core/planning: collision checking against the world, sampling-based planning (OMPL)."""
