@@ -26,7 +26,10 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2); no rosdep key -->
+  <!-- control_core/planning: OMPL's Python bindings from PyPI (pip install ompl==2.0.1); the
+       ros-jazzy-ompl package has no Python bindings -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -1,0 +1,153 @@
+"""OMPL planning of the two-link arm around the notes' obstacle, against a ground truth: the
+C-space on a 0.5 deg grid from the closed-form clearance, its connected regions by flood fill
+(wrapping along continuous joints). Every pair the grid connects is solved within the 1 s time
+limit, every pair it does not is reported as no path, and every returned path keeps the margin
+when checked in closed form at 0.1 deg steps. (The full 200 pairs per planner: benchmarks/planning.py.)"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from control_core.model.robot_model import RobotModel
+from control_core.model.two_link import TwoLinkArm
+from control_core.planning.collision import CollisionChecker
+from control_core.planning.cspace_grid import cell_index, connected_regions, grid_axes
+from control_core.planning.planner import PLANNERS, JointSpacePlanner, PlanningError
+from control_core.world.description import shipped_world
+
+CENTRE = np.array([-1.0, 1.0])
+LINK_RADIUS, MASS_RADIUS = 0.04, 0.08
+MARGIN = 0.01
+GRID_STEP = math.radians(0.5)
+CHECK_STEP = math.radians(0.1)
+TIME_LIMIT = 1.0
+SEED = 20261217
+WORLDS = {0.5: "two_link_notes", 0.4: "two_link_notes_r04"}
+
+
+class GroundTruth:
+    """The grid C-space of the two-link arm and one disc, with the planner's free-space rule."""
+
+    def __init__(self, radius: float, padding: float, wraps: tuple[bool, bool]) -> None:
+        self.radius, self.wraps, self.arm = radius, wraps, TwoLinkArm()
+        self.required = MARGIN + padding
+        self.axes = grid_axes([-math.pi] * 2, [math.pi] * 2, GRID_STEP, wraps)
+        cells = np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
+        self.labels = connected_regions(self.clearance(cells) >= self.required, wraps)
+
+    def clearance(self, q: np.ndarray) -> np.ndarray:
+        return self.arm.circle_clearance(q, CENTRE, self.radius, LINK_RADIUS, MASS_RADIUS)
+
+    def region(self, q: np.ndarray) -> int:
+        """The label of q's cell, 0 when q or its cell is not free."""
+        if self.clearance(q) < self.required:
+            return 0
+        return int(self.labels[cell_index(q, self.axes, self.wraps)])
+
+    def pairs(self, count: int, connected: bool, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
+        found = []
+        while len(found) < count:
+            start, goal = rng.uniform(-math.pi, math.pi, (2, 2))
+            a, b = self.region(start), self.region(goal)
+            if a and b and (a == b) == connected:
+                found.append((start, goal))
+        return found
+
+    def path_keeps_margin(self, path: np.ndarray) -> float:
+        """The smallest closed-form clearance along the path's segments, sampled at 0.1 deg."""
+        smallest = math.inf
+        for a, b in itertools.pairwise(path):
+            steps = max(1, math.ceil(np.max(np.abs(b - a)) / CHECK_STEP))
+            points = a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
+            smallest = min(smallest, float(self.clearance(points).min()))
+        return smallest
+
+
+@pytest.fixture(scope="module")
+def two_link():
+    return RobotModel.shipped("two_link_planar")
+
+
+def _check_answers(planner, truth, pairs, connected):
+    solved, failures = 0, []
+    for start, goal in pairs:
+        result = planner.plan(start, goal, TIME_LIMIT)
+        if result.success:
+            assert connected, f"{planner.name} found a path the grid says does not exist: {start} -> {goal}"
+            assert np.allclose(result.path[0], start) and np.allclose(
+                (result.path[-1] - goal + math.pi) % (2 * math.pi) - math.pi, 0.0, atol=1e-9
+            )
+            clearance = truth.path_keeps_margin(result.path)
+            assert clearance >= MARGIN, f"{planner.name}: path comes {clearance:.4g} m from the obstacle"
+            solved += 1
+        else:
+            assert result.path.shape == (0, 2) and result.reason
+            failures.append(result.reason)
+    return solved, failures
+
+
+@pytest.mark.parametrize("radius", [0.5, 0.4])
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_every_connected_pair_is_solved_with_a_path_that_keeps_the_margin(two_link, name, radius):
+    checker = CollisionChecker(two_link, shipped_world(WORLDS[radius]), margin=MARGIN)
+    planner = JointSpacePlanner(checker, name, seed=SEED)
+    assert planner.continuous.all(), "two_link_planar's joints span a full turn: both wrap"
+    truth = GroundTruth(radius, planner.padding, (True, True))
+    pairs = truth.pairs(10, True, np.random.default_rng(SEED))
+    solved, failures = _check_answers(planner, truth, pairs, connected=True)
+    assert solved >= 0.99 * len(pairs), f"{name} solved {solved} of {len(pairs)}: {failures}"
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_bounded_joints_pairs_in_separate_regions_get_no_path(two_link, name):
+    """With the joints bounded to [-pi, pi] (no wrap) the r = 0.5 C-space falls into three regions."""
+    checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
+    planner = JointSpacePlanner(checker, name, continuous_joints=[], seed=SEED)
+    truth = GroundTruth(0.5, planner.padding, (False, False))
+    assert truth.labels.max() == 3
+    rng = np.random.default_rng(SEED + 1)
+    solved, _ = _check_answers(planner, truth, truth.pairs(3, True, rng), connected=True)
+    assert solved == 3
+    solved, reasons = _check_answers(planner, truth, truth.pairs(1, False, rng), connected=False)
+    assert solved == 0 and reasons[0].startswith(f"no path found within {TIME_LIMIT:g} s"), reasons
+
+
+def test_the_prm_roadmap_is_reused_across_queries(two_link):
+    checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
+    planner = JointSpacePlanner(checker, "PRM", seed=SEED)
+    truth = GroundTruth(0.5, planner.padding, (True, True))
+    (first_start, first_goal), (second_start, second_goal) = truth.pairs(2, True, np.random.default_rng(3))
+    assert planner.plan(first_start, first_goal).success
+    first = planner.graph().vertices
+    assert planner.plan(second_start, second_goal).success
+    second = planner.graph().vertices
+    assert len(second) >= len(first) and all(np.any(np.all(second == v, axis=1)) for v in first)
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "reason"),
+    [
+        ([0.0, 0.0], [math.pi / 2, math.pi / 2], "the goal is in collision: link_2"),
+        ([0.0, float("nan")], [1.0, 0.0], "the start is not finite"),
+        ([0.0, 0.0, 0.0], [1.0, 0.0], "the start has 3 values, robot 'two_link_planar' has 2 joints"),
+    ],
+)
+def test_bad_queries_are_refused_with_the_reason(two_link, start, goal, reason):
+    checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
+    result = JointSpacePlanner(checker, "RRTConnect").plan(np.array(start), np.array(goal))
+    assert not result.success and result.reason.startswith(reason), result.reason
+
+
+def test_limits_of_bounded_joints_and_bad_setups_are_refused(two_link):
+    checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
+    planner = JointSpacePlanner(checker, "RRT", continuous_joints=["joint_2"])
+    result = planner.plan(np.array([3.5, 0.0]), np.array([0.0, 0.0]))
+    assert result.reason == "the start is outside the joint limits: joint_1 = 3.5"
+    with pytest.raises(PlanningError, match="unknown planner 'AStar'; the planners are PRM, RRT"):
+        JointSpacePlanner(checker, "AStar")
+    with pytest.raises(PlanningError, match="has no joint"):
+        JointSpacePlanner(checker, "RRT", continuous_joints=["elbow"])
