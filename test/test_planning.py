@@ -6,7 +6,6 @@ when checked in closed form at 0.1 deg steps. (The full 200 pairs per planner: b
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
@@ -15,7 +14,7 @@ import pytest
 from control_core.model.robot_model import RobotModel
 from control_core.model.two_link import TwoLinkArm
 from control_core.planning.collision import CollisionChecker
-from control_core.planning.cspace_grid import cell_index, connected_regions, grid_axes
+from control_core.planning.cspace_grid import GridCSpace, connected_regions
 from control_core.planning.planner import PLANNERS, JointSpacePlanner, PlanningError
 from control_core.world.description import shipped_world
 
@@ -29,42 +28,13 @@ SEED = 20261217
 WORLDS = {0.5: "two_link_notes", 0.4: "two_link_notes_r04"}
 
 
-class GroundTruth:
-    """The grid C-space of the two-link arm and one disc, with the planner's free-space rule."""
+def ground_truth(radius: float, padding: float, wraps: tuple[bool, bool]) -> GridCSpace:
+    """The grid C-space of the two-link arm and the notes' disc, with the planner's free-space rule."""
 
-    def __init__(self, radius: float, padding: float, wraps: tuple[bool, bool]) -> None:
-        self.radius, self.wraps, self.arm = radius, wraps, TwoLinkArm()
-        self.required = MARGIN + padding
-        self.axes = grid_axes([-math.pi] * 2, [math.pi] * 2, GRID_STEP, wraps)
-        cells = np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
-        self.labels = connected_regions(self.clearance(cells) >= self.required, wraps)
+    def clearance(q: np.ndarray) -> np.ndarray:
+        return TwoLinkArm().circle_clearance(q, CENTRE, radius, LINK_RADIUS, MASS_RADIUS)
 
-    def clearance(self, q: np.ndarray) -> np.ndarray:
-        return self.arm.circle_clearance(q, CENTRE, self.radius, LINK_RADIUS, MASS_RADIUS)
-
-    def region(self, q: np.ndarray) -> int:
-        """The label of q's cell, 0 when q or its cell is not free."""
-        if self.clearance(q) < self.required:
-            return 0
-        return int(self.labels[cell_index(q, self.axes, self.wraps)])
-
-    def pairs(self, count: int, connected: bool, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
-        found = []
-        while len(found) < count:
-            start, goal = rng.uniform(-math.pi, math.pi, (2, 2))
-            a, b = self.region(start), self.region(goal)
-            if a and b and (a == b) == connected:
-                found.append((start, goal))
-        return found
-
-    def path_keeps_margin(self, path: np.ndarray) -> float:
-        """The smallest closed-form clearance along the path's segments, sampled at 0.1 deg."""
-        smallest = math.inf
-        for a, b in itertools.pairwise(path):
-            steps = max(1, math.ceil(np.max(np.abs(b - a)) / CHECK_STEP))
-            points = a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
-            smallest = min(smallest, float(self.clearance(points).min()))
-        return smallest
+    return GridCSpace(clearance, [-math.pi] * 2, [math.pi] * 2, GRID_STEP, wraps, MARGIN + padding)
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +51,7 @@ def _check_answers(planner, truth, pairs, connected):
             assert np.allclose(result.path[0], start) and np.allclose(
                 (result.path[-1] - goal + math.pi) % (2 * math.pi) - math.pi, 0.0, atol=1e-9
             )
-            clearance = truth.path_keeps_margin(result.path)
+            clearance = truth.smallest_clearance_along(result.path, CHECK_STEP)
             assert clearance >= MARGIN, f"{planner.name}: path comes {clearance:.4g} m from the obstacle"
             solved += 1
         else:
@@ -96,8 +66,8 @@ def test_every_connected_pair_is_solved_with_a_path_that_keeps_the_margin(two_li
     checker = CollisionChecker(two_link, shipped_world(WORLDS[radius]), margin=MARGIN)
     planner = JointSpacePlanner(checker, name, seed=SEED)
     assert planner.continuous.all(), "two_link_planar's joints span a full turn: both wrap"
-    truth = GroundTruth(radius, planner.padding, (True, True))
-    pairs = truth.pairs(10, True, np.random.default_rng(SEED))
+    truth = ground_truth(radius, planner.padding, (True, True))
+    pairs = truth.random_pairs(10, True, np.random.default_rng(SEED))
     solved, failures = _check_answers(planner, truth, pairs, connected=True)
     assert solved >= 0.99 * len(pairs), f"{name} solved {solved} of {len(pairs)}: {failures}"
 
@@ -107,20 +77,20 @@ def test_bounded_joints_pairs_in_separate_regions_get_no_path(two_link, name):
     """With the joints bounded to [-pi, pi] (no wrap) the r = 0.5 C-space falls into three regions."""
     checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
     planner = JointSpacePlanner(checker, name, continuous_joints=[], seed=SEED)
-    truth = GroundTruth(0.5, planner.padding, (False, False))
+    truth = ground_truth(0.5, planner.padding, (False, False))
     assert truth.labels.max() == 3
     rng = np.random.default_rng(SEED + 1)
-    solved, _ = _check_answers(planner, truth, truth.pairs(3, True, rng), connected=True)
+    solved, _ = _check_answers(planner, truth, truth.random_pairs(3, True, rng), connected=True)
     assert solved == 3
-    solved, reasons = _check_answers(planner, truth, truth.pairs(1, False, rng), connected=False)
+    solved, reasons = _check_answers(planner, truth, truth.random_pairs(1, False, rng), connected=False)
     assert solved == 0 and reasons[0].startswith(f"no path found within {TIME_LIMIT:g} s"), reasons
 
 
 def test_the_prm_roadmap_is_reused_across_queries(two_link):
     checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
     planner = JointSpacePlanner(checker, "PRM", seed=SEED)
-    truth = GroundTruth(0.5, planner.padding, (True, True))
-    (first_start, first_goal), (second_start, second_goal) = truth.pairs(2, True, np.random.default_rng(3))
+    truth = ground_truth(0.5, planner.padding, (True, True))
+    (first_start, first_goal), (second_start, second_goal) = truth.random_pairs(2, True, np.random.default_rng(3))
     assert planner.plan(first_start, first_goal).success
     first = planner.graph().vertices
     assert planner.plan(second_start, second_goal).success
@@ -151,3 +121,13 @@ def test_limits_of_bounded_joints_and_bad_setups_are_refused(two_link):
         JointSpacePlanner(checker, "AStar")
     with pytest.raises(PlanningError, match="has no joint"):
         JointSpacePlanner(checker, "RRT", continuous_joints=["elbow"])
+
+
+def test_regions_join_across_a_wrapping_axis():
+    """A wall across the middle of axis 0 splits a bounded grid in two; wrapping axis 0 joins the halves."""
+    free = np.ones((8, 5), dtype=bool)
+    free[4, :] = False
+    assert connected_regions(free, (False, False)).max() == 2
+    assert connected_regions(free, (True, False)).max() == 1
+    assert connected_regions(free, (False, True)).max() == 2
+    assert set(np.unique(connected_regions(free, (True, True)))) == {0, 1}

@@ -9,7 +9,9 @@ this is the ground truth of "a path exists" that sampling planners are checked a
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy import ndimage
@@ -56,3 +58,59 @@ def cell_index(q: np.ndarray, axes: list[np.ndarray], wraps: Sequence[bool]) -> 
         k = round((value - axis[0]) / step)
         index.append(k % axis.size if wrap else min(max(k, 0), axis.size - 1))
     return tuple(index)
+
+
+class GridCSpace:
+    """A C-space sampled on a grid from a vectorized clearance function c(q) [m] of q (..., n):
+    free cells have c >= required, regions by `connected_regions`.
+
+    Args:
+        clearance: c(q) for q of shape (..., n), e.g. `TwoLinkArm.circle_clearance` bound to an obstacle.
+        lower, upper: the grid's bounds per joint. step: the cell size [rad or m].
+        wraps: per joint, whether the axis wraps (continuous joints).
+        required: the clearance a free cell needs [m].
+    """
+
+    def __init__(
+        self,
+        clearance: Callable[[np.ndarray], np.ndarray],
+        lower: Sequence[float],
+        upper: Sequence[float],
+        step: float,
+        wraps: Sequence[bool],
+        required: float,
+    ) -> None:
+        self.clearance, self.lower, self.upper = clearance, np.asarray(lower, float), np.asarray(upper, float)
+        self.wraps, self.required = tuple(wraps), float(required)
+        self.axes = grid_axes(lower, upper, step, wraps)
+        cells = np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
+        self.free = self.clearance(cells) >= self.required
+        self.labels = connected_regions(self.free, self.wraps)
+
+    def region(self, q: np.ndarray) -> int:
+        """The label of q's cell; 0 when q itself or its cell is not free."""
+        if self.clearance(np.asarray(q, float)) < self.required:
+            return 0
+        return int(self.labels[cell_index(q, self.axes, self.wraps)])
+
+    def random_pairs(
+        self, count: int, connected: bool, rng: np.random.Generator
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """count (start, goal) pairs uniform in the bounds, both free, in one region (connected)
+        or in two different ones."""
+        pairs = []
+        while len(pairs) < count:
+            start, goal = rng.uniform(self.lower, self.upper, (2, self.lower.size))
+            a, b = self.region(start), self.region(goal)
+            if a and b and (a == b) == connected:
+                pairs.append((start, goal))
+        return pairs
+
+    def smallest_clearance_along(self, path: np.ndarray, step: float) -> float:
+        """min c(q) over the path's straight segments sampled at max-norm joint steps <= step."""
+        smallest = math.inf
+        for a, b in itertools.pairwise(np.asarray(path, float)):
+            count = max(1, math.ceil(float(np.max(np.abs(b - a))) / step))
+            points = a + np.linspace(0.0, 1.0, count + 1)[:, None] * (b - a)
+            smallest = min(smallest, float(np.min(self.clearance(points))))
+        return smallest
