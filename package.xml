@@ -29,7 +29,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2); no rosdep key -->
   <!-- control_core/planning: OMPL's Python bindings from PyPI (pip install ompl==2.0.1); the
-       ros-jazzy-ompl package has no Python bindings -->
+       ros-jazzy-ompl package has no Python bindings; toppra from PyPI (pip install toppra==0.6.10), no rosdep key -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
