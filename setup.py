@@ -38,6 +38,7 @@ setup(
             "bag_repair = graph_tools.recording.bag_repair:main",
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",
+            "cspace_plot = graph_tools.plots.cspace_plot:main",
         ],
     },
 )

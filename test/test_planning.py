@@ -90,9 +90,12 @@ def test_the_prm_roadmap_is_reused_across_queries(two_link):
     checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
     planner = JointSpacePlanner(checker, "PRM", seed=SEED)
     truth = ground_truth(0.5, planner.padding, (True, True))
+    grown = planner.grow_roadmap(0.2)
+    assert grown == len(planner.graph().vertices) > 0
     (first_start, first_goal), (second_start, second_goal) = truth.random_pairs(2, True, np.random.default_rng(3))
     assert planner.plan(first_start, first_goal).success
     first = planner.graph().vertices
+    assert len(first) >= grown
     assert planner.plan(second_start, second_goal).success
     second = planner.graph().vertices
     assert len(second) >= len(first) and all(np.any(np.all(second == v, axis=1)) for v in first)
@@ -121,6 +124,8 @@ def test_limits_of_bounded_joints_and_bad_setups_are_refused(two_link):
         JointSpacePlanner(checker, "AStar")
     with pytest.raises(PlanningError, match="has no joint"):
         JointSpacePlanner(checker, "RRT", continuous_joints=["elbow"])
+    with pytest.raises(PlanningError, match="only PRM keeps a roadmap to grow, this planner is RRT"):
+        planner.grow_roadmap(0.1)
 
 
 def test_regions_join_across_a_wrapping_axis():

@@ -22,7 +22,7 @@ from control_core.world.description import (
     shipped_world,
     worlds_directory,
 )
-from control_core.world.geometry import coal_geometry, placement
+from control_core.world.geometry import coal_geometry, contains, placement
 
 SHIPPED = ["two_link_notes", "two_link_notes_r04", "kr5_table", "wall"]
 
@@ -151,3 +151,14 @@ def test_coal_shapes_have_the_described_size_and_pose():
     assert _distance_to(coal_geometry(floor), placement(floor), np.array([3.0, -2.0, 0.25])) == pytest.approx(
         0.75, abs=1e-6
     )
+
+
+def test_contains_agrees_with_coal_distances():
+    world = shipped_world("kr5_table")
+    rng = np.random.default_rng(5)
+    points = rng.uniform([-0.7, 0.3, 0.2], [0.7, 1.1, 0.8], (400, 3))
+    for item in world.objects:
+        inside = contains(item, points)
+        distances = np.array([_distance_to(coal_geometry(item), placement(item), p) for p in points])
+        assert inside.any() and not inside.all()
+        assert np.array_equal(inside, distances <= 1e-9), item.name

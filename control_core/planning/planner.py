@@ -243,6 +243,15 @@ class JointSpacePlanner:
         empty = np.zeros((0, self.checker.robot.nq))
         return PlanningResult(False, empty, reason, self.name, time.perf_counter() - started)
 
+    def grow_roadmap(self, seconds: float) -> int:
+        """PRM only: sample and connect milestones for `seconds` [s] before any query (later
+        queries reuse them); the number of milestones after."""
+        if self.name != "PRM":
+            raise PlanningError(f"only PRM keeps a roadmap to grow, this planner is {self.name}")
+        self.setup.setup()
+        self.planner.growRoadmap(float(seconds))
+        return self.planner.milestoneCount()
+
     def graph(self) -> Graph:
         """The planner's current roadmap (PRM) or tree (the RRTs), continuous joints in [-pi, pi)."""
         data = ob.PlannerData(self.setup.getSpaceInformation())

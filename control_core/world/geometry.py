@@ -45,3 +45,19 @@ def add_world(world: World, geometry_model: pin.GeometryModel) -> list[int]:
         geometry.parentFrame = 0
         ids.append(geometry_model.addGeometryObject(geometry))
     return ids
+
+
+def contains(item: WorldObject, points: np.ndarray) -> np.ndarray:
+    """Whether each point (..., 3) [m, world frame] lies inside the object (its boundary included)."""
+    local = (np.asarray(points, float) - item.position) @ item.rotation  # R^T (p - c), row-wise
+    size = item.dimensions
+    if item.shape == "box":
+        return np.all(np.abs(local) <= 0.5 * np.asarray(size["size"]), axis=-1)
+    if item.shape == "sphere":
+        return np.linalg.norm(local, axis=-1) <= size["radius"]
+    if item.shape == "cylinder":
+        radial = np.linalg.norm(local[..., :2], axis=-1)
+        return (radial <= size["radius"]) & (np.abs(local[..., 2]) <= 0.5 * size["length"])
+    if item.shape == "plane":
+        return local[..., 2] <= 0.0
+    raise ValueError(f"object '{item.name}': no inside test for '{item.shape}'")
