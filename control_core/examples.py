@@ -15,6 +15,7 @@ import numpy as np
 from control_core.closed_loop import ClosedLoopRun, run_closed_loop
 from control_core.control.configuration import make_control_function, make_task
 from control_core.control.control_law import KinematicControlLaw
+from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.trajectories import Circle, Trajectory, offset_pose
 from control_core.simulation.simulator import SimulatedRobot
@@ -108,3 +109,14 @@ def settle_time(run: ClosedLoopRun, tolerance: float = 1e-3) -> float | None:
     from graph_tools.plots.plot_run import settling_time  # not at import: plot_run brings matplotlib
 
     return settling_time(run.time, run.task_values, tolerance)
+
+
+def example1_goal_positions(robot: RobotModel) -> np.ndarray:
+    """The KR5 configuration at Example 1's goal pose (the start's tool pose moved by
+    (-0.3, 0.2, -0.3) m), by inverse kinematics from the start: what a planner aims at."""
+    example = EXAMPLES["example1_linear"]
+    target = trajectory_for(example, robot, robot.initial_positions).sample(0.0)
+    solution = InverseKinematics(robot, robot.default_end_effector, seed=1).solve(target, robot.initial_positions)
+    if not solution.success:
+        raise ValueError(f"Example 1's goal pose has no IK solution: {solution.reason}")
+    return solution.positions

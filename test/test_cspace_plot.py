@@ -31,7 +31,7 @@ def test_both_figures_are_written(tmp_path, capsys):
 def test_the_map_is_the_checkers_verdict_on_the_grid():
     checker = CollisionChecker(RobotModel.shipped("two_link_planar"), shipped_world("two_link_notes"), margin=0.01)
     axes, free = cspace_plot.cspace_grid(JointSpacePlanner(checker, "RRT"), math.radians(5.0))
-    assert free.shape == (72, 72) and axes[0][0] == pytest.approx(-math.pi)
+    assert free.shape == (73, 73) and axes[0][[0, -1]] == pytest.approx([-math.pi, math.pi])  # bounded: both ends
     cells = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     expected = TwoLinkArm().circle_clearance(cells, np.array([-1.0, 1.0]), 0.5, 0.04, 0.08) >= 0.01
     assert np.array_equal(free, expected)

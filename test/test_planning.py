@@ -6,11 +6,13 @@ when checked in closed form at 0.1 deg steps. (The full 200 pairs per planner: b
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 
+from control_core.examples import example1_goal_positions
 from control_core.model.robot_model import RobotModel
 from control_core.model.two_link import TwoLinkArm
 from control_core.planning.collision import CollisionChecker
@@ -63,9 +65,9 @@ def _check_answers(planner, truth, pairs, connected):
 @pytest.mark.parametrize("radius", [0.5, 0.4])
 @pytest.mark.parametrize("name", list(PLANNERS))
 def test_every_connected_pair_is_solved_with_a_path_that_keeps_the_margin(two_link, name, radius):
+    """On the notes' torus: both joints wrap."""
     checker = CollisionChecker(two_link, shipped_world(WORLDS[radius]), margin=MARGIN)
-    planner = JointSpacePlanner(checker, name, seed=SEED)
-    assert planner.continuous.all(), "two_link_planar's joints span a full turn: both wrap"
+    planner = JointSpacePlanner(checker, name, continuous_joints=two_link.joint_names, seed=SEED)
     truth = ground_truth(radius, planner.padding, (True, True))
     pairs = truth.random_pairs(10, True, np.random.default_rng(SEED))
     solved, failures = _check_answers(planner, truth, pairs, connected=True)
@@ -76,7 +78,7 @@ def test_every_connected_pair_is_solved_with_a_path_that_keeps_the_margin(two_li
 def test_bounded_joints_pairs_in_separate_regions_get_no_path(two_link, name):
     """With the joints bounded to [-pi, pi] (no wrap) the r = 0.5 C-space falls into three regions."""
     checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
-    planner = JointSpacePlanner(checker, name, continuous_joints=[], seed=SEED)
+    planner = JointSpacePlanner(checker, name, seed=SEED)  # bounded: the joints' limits
     truth = ground_truth(0.5, planner.padding, (False, False))
     assert truth.labels.max() == 3
     rng = np.random.default_rng(SEED + 1)
@@ -88,7 +90,7 @@ def test_bounded_joints_pairs_in_separate_regions_get_no_path(two_link, name):
 
 def test_the_prm_roadmap_is_reused_across_queries(two_link):
     checker = CollisionChecker(two_link, shipped_world("two_link_notes"), margin=MARGIN)
-    planner = JointSpacePlanner(checker, "PRM", seed=SEED)
+    planner = JointSpacePlanner(checker, "PRM", continuous_joints=two_link.joint_names, seed=SEED)
     truth = ground_truth(0.5, planner.padding, (True, True))
     grown = planner.grow_roadmap(0.2)
     assert grown == len(planner.graph().vertices) > 0
@@ -136,3 +138,21 @@ def test_regions_join_across_a_wrapping_axis():
     assert connected_regions(free, (True, False)).max() == 1
     assert connected_regions(free, (False, True)).max() == 2
     assert set(np.unique(connected_regions(free, (True, True)))) == {0, 1}
+
+
+def test_the_kr5_plans_around_the_box_on_the_table():
+    robot = RobotModel.shipped("kuka_kr5")
+    checker = CollisionChecker(robot, shipped_world("kr5_table"), margin=0.02)
+    start, goal = robot.initial_positions, example1_goal_positions(robot)
+    planner = JointSpacePlanner(checker, "RRTConnect", seed=SEED)
+    assert not checker.motion_is_free(start, goal, planner.resolution), "the straight motion must hit the box"
+    result = planner.plan(start, goal, 2.0)
+    assert result.success, result.reason
+    path = result.path
+    assert np.all((path >= robot.lower) & (path <= robot.upper))
+    dense = []
+    for a, b in itertools.pairwise(path):
+        count = max(1, math.ceil(np.max(np.abs(b - a)) / CHECK_STEP))
+        dense += list(a + np.linspace(0.0, 1.0, count + 1)[:, None] * (b - a))
+    clearance = min(checker.clearance(q) for q in dense[::2])
+    assert clearance >= checker.margin, f"the path comes {clearance:.4g} m from the table or the box"

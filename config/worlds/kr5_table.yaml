@@ -15,5 +15,5 @@ objects:
   - name: box
     shape: box
     size: [0.1, 0.1, 0.25]
-    pose: {xyz: [-0.15, 0.7, 0.515]}
+    pose: {xyz: [-0.1, 0.7, 0.515]}
     friction: 0.4

@@ -2,9 +2,11 @@
 
 The configuration space is a compound OMPL space with one subspace per joint: SO2 for a
 continuous joint (it wraps: -pi and pi are one angle), a bounded 1-D real space for a
-limited joint. A revolute joint whose limits span a full turn (upper - lower >= 2 pi, like
-two_link_planar's +-pi) counts as continuous unless told otherwise. Every subspace has
-weight 1, so the distance is the sum of the joints' distances.
+limited joint. Every joint of the loaded URDFs is limited (pinocchio's continuous joints have
+nq = 2, which RobotModel does not load), so joints are bounded unless named continuous: name
+two_link_planar's joints (limits +-pi) to plan on the notes' torus; the robot then has to
+wrap those joints to follow the path. Every subspace has weight 1, so the distance is the
+sum of the joints' distances.
 
 A configuration is valid when `CollisionChecker.is_free(q, padding)`: clearance >= margin +
 padding, padding = (h / 2) sum_i R_i for the edge resolution h; a motion is valid when
@@ -89,8 +91,8 @@ class JointSpacePlanner:
         checker: the robot, the world and the margin.
         planner: one of PLANNERS.
         resolution: h [rad or m], the edge resolution.
-        continuous_joints: names of the joints that wrap (default: revolute joints whose limits
-            span a full turn).
+        continuous_joints: names of the joints that wrap (SO2), e.g. two_link_planar's joint_1
+            and joint_2 for the notes' torus; the others are bounded by their limits.
         simplify: simplify each solution.
         cost_threshold: PRM and RRTstar keep improving until the path length (the sum of the
             joints' distances) is at most this, or the time limit passes (default inf: they stop
@@ -103,7 +105,7 @@ class JointSpacePlanner:
         checker: CollisionChecker,
         planner: str = "RRTConnect",
         resolution: float = DEFAULT_RESOLUTION,
-        continuous_joints: Sequence[str] | None = None,
+        continuous_joints: Sequence[str] = (),
         simplify: bool = True,
         cost_threshold: float = math.inf,
         seed: int | None = None,
@@ -113,12 +115,6 @@ class JointSpacePlanner:
         if not (math.isfinite(resolution) and resolution > 0.0):
             raise PlanningError(f"resolution must be a finite joint step > 0, got {resolution}")
         robot = checker.robot
-        if continuous_joints is None:
-            continuous_joints = [
-                name
-                for name, low, high in zip(robot.joint_names, robot.lower, robot.upper, strict=True)
-                if high - low >= FULL_TURN - 1e-9
-            ]
         unknown = sorted(set(continuous_joints) - set(robot.joint_names))
         if unknown:
             raise PlanningError(f"robot '{robot.name}' has no joint(s) {', '.join(unknown)}")

@@ -12,10 +12,13 @@ it, and the phase plane of the path's time-optimal parametrization, as PNGs (not
   robot's velocity and torque limits) of a spline through the path's waypoints, under its
   limit curve (the largest s' each s allows).
 
-Defaults: two_link_planar around the notes' obstacle (r = 0.5 at (-1, 1)) with PRM, from
-(2.9, -0.3) rad, the arm under the obstacle, to (1.2, 1.2) rad, the tip above it.
+Defaults: two_link_planar around the notes' obstacle (r = 0.5 at (-1, 1)) with PRM, its
+joints bounded by their limits, from (1.0, 2.6) to (1.3, 0.3) rad: the elbow folds open around
+the region where link 2 would sweep through the obstacle. With --wrap both joints are
+continuous (the notes' torus): from (2.9, -0.3), the arm under the obstacle, to (1.2, 1.2),
+the tip above it, the path goes the long way round.
 
-    cspace_plot [--robot NAME] [--world NAME|FILE] [--planner PRM] [--start A B] [--goal A B]
+    cspace_plot [--robot NAME] [--world NAME|FILE] [--planner PRM] [--start A B] [--goal A B] [--wrap]
                 [--margin 0.01] [--time-limit 1] [--roadmap-time 1] [--grid-step 1.0] [--seed 1]
                 [--output cspace.png]
 """
@@ -72,8 +75,7 @@ def _wrapped_polylines(points: np.ndarray, continuous: np.ndarray) -> list[np.nd
 
 def _densified(path: np.ndarray, per_segment: int = 24) -> np.ndarray:
     parts = [
-        a + np.linspace(0.0, 1.0, per_segment, endpoint=False)[:, None] * (b - a)
-        for a, b in itertools.pairwise(path)
+        a + np.linspace(0.0, 1.0, per_segment, endpoint=False)[:, None] * (b - a) for a, b in itertools.pairwise(path)
     ]
     return np.vstack([*parts, path[-1:]])
 
@@ -184,7 +186,8 @@ def cspace_plot(arguments: argparse.Namespace) -> str:
         robot = RobotModel.shipped(arguments.robot)
         world = _world(arguments.world)
         checker = CollisionChecker(robot, world, margin=arguments.margin)
-        planner = JointSpacePlanner(checker, arguments.planner, seed=arguments.seed)
+        continuous = robot.joint_names if arguments.wrap else ()
+        planner = JointSpacePlanner(checker, arguments.planner, continuous_joints=continuous, seed=arguments.seed)
     except (RobotModelError, WorldError, CollisionModelError, PlanningError, ValueError) as error:
         raise CspacePlotError(str(error)) from error
     if robot.nq != 2:
@@ -227,8 +230,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robot", default="two_link_planar", help="a shipped robot with 2 joints")
     parser.add_argument("--world", default="two_link_notes", help="a shipped world by name, or a world YAML file")
     parser.add_argument("--planner", default="PRM", choices=list(PLANNERS))
-    parser.add_argument("--start", type=float, nargs=2, default=[2.9, -0.3], metavar=("Q1", "Q2"), help="[rad]")
-    parser.add_argument("--goal", type=float, nargs=2, default=[1.2, 1.2], metavar=("Q1", "Q2"), help="[rad]")
+    parser.add_argument("--start", type=float, nargs=2, default=[1.0, 2.6], metavar=("Q1", "Q2"), help="[rad]")
+    parser.add_argument("--goal", type=float, nargs=2, default=[1.3, 0.3], metavar=("Q1", "Q2"), help="[rad]")
+    parser.add_argument(
+        "--wrap", action="store_true", help="both joints continuous (SO2, the notes' torus) instead of bounded"
+    )
     parser.add_argument("--margin", type=float, default=0.01, help="clearance kept from the world [m]")
     parser.add_argument("--time-limit", type=float, default=1.0, help="planning time limit [s]")
     parser.add_argument("--roadmap-time", type=float, default=1.0, help="PRM: roadmap growing before the query [s]")
