@@ -3,8 +3,9 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning (default: all; the 1 kHz
-loop records 60 s, the two bag benchmarks take about 35 s together, planning about 5 min).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal (default:
+all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together, planning
+about 6 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -27,6 +28,7 @@ from benchmarks import (
     realtime_jitter,
     realtime_loop_1khz,
     sim_step,
+    time_optimal,
 )
 from benchmarks.report import machine, render, write_json
 
@@ -40,6 +42,7 @@ BENCHMARKS = {
     "bag_record_throughput": bag_record_throughput,
     "bag_replay_timing": bag_replay_timing,
     "planning": planning,
+    "time_optimal": time_optimal,
 }
 
 
