@@ -169,10 +169,10 @@ def draw_phase_plane(axis, parametrization: TimeOptimalParametrization, path: np
         xlabel="path parameter s [-]", ylabel="path speed s' [1/s]", xlim=(0.0, 1.0), ylim=(0.0, limit.max() * 1.1)
     )
     axis.set_title(
-        f"phase plane: time-optimal along a spline through the path's waypoints, T = {trajectory.duration:.3f} s "
-        "(velocity and torque limits)"
+        f"phase plane: time-optimal, T = {trajectory.duration:.3f} s\n"
+        "along a spline through the path's waypoints, the robot's velocity and torque limits"
     )
-    axis.legend(loc="upper right", fontsize=8)
+    axis.legend(loc="lower center", fontsize=8)
     return trajectory.duration
 
 
