@@ -191,6 +191,7 @@ def test_every_executable_is_found_like_ros2_run(workspace: Workspace, monkeypat
         f"share/{PACKAGE}/package.xml",
         f"share/{PACKAGE}/config/robots/kuka_kr5.urdf",
         f"share/{PACKAGE}/config/robots/kuka_kr5.srdf",
+        f"share/{PACKAGE}/config/worlds/kr5_table.yaml",
         f"share/ament_index/resource_index/packages/{PACKAGE}",
     ):
         assert (prefix / relative).is_file(), f"{relative} is not installed in {prefix}"
