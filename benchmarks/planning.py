@@ -1,8 +1,8 @@
 """Planning on the two-link arm around the notes' obstacle: success against the grid ground
 truth and planning time per planner.
 
-For each world (r = 0.5 and 0.4 at (-1, 1); joints wrapping, as the planner treats
-two_link_planar's full-turn joints, and r = 0.5 with the joints bounded to [-pi, pi]),
+For each world (r = 0.5 and 0.4 at (-1, 1) with both joints wrapping: the notes' torus; and
+r = 0.5 with the joints bounded by their limits [-pi, pi], the planner's default),
 200 random start/goal pairs free with the planner's margin + edge padding (seed fixed) are
 given to each planner with a 1 s time limit. The ground truth is the 0.5 deg grid's flood fill
 of the closed-form clearance: 'solved %' counts the pairs it connects that the planner solved;
@@ -10,11 +10,17 @@ of the closed-form clearance: 'solved %' counts the pairs it connects that the p
 margin (checked in closed form at 0.1 deg steps): it must be 0. Times are wall times of
 whole queries (simplification and the final check included) on solved pairs.
 
+The KR5 scene: from the start configuration to Example 1's goal (by IK) in kr5_table, where
+the straight motion hits the box on the table; the same query KR5_QUERIES times per planner
+(PRM keeps its roadmap between them), margin 0.02 m, time limit KR5_TIME_LIMIT; a path is
+false if coal's clearance, sampled at 0.1 deg joint steps, comes below the margin.
+
 Run alone: python -m benchmarks.planning
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -22,6 +28,7 @@ import numpy as np
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import render, target
+from control_core.examples import example1_goal_positions
 from control_core.model.robot_model import RobotModel
 from control_core.model.two_link import TwoLinkArm
 from control_core.planning.collision import CollisionChecker
@@ -36,6 +43,9 @@ TIME_LIMIT = 1.0
 GRID_STEP = math.radians(0.5)
 CHECK_STEP = math.radians(0.1)
 TARGET_SOLVED_PERCENT = 99.0
+KR5_QUERIES = 20
+KR5_MARGIN = 0.02
+KR5_TIME_LIMIT = 2.0
 #: (label, world, disc radius [m], joints wrap)
 CASES = [
     ("r 0.5, wrapping", "two_link_notes", 0.5, True),
@@ -99,6 +109,39 @@ def measure(label: str, planner: JointSpacePlanner, truth: GridCSpace, pairs: li
     }
 
 
+def measure_kr5(name: str) -> dict[str, Any]:
+    robot = RobotModel.shipped("kuka_kr5")
+    checker = CollisionChecker(robot, shipped_world("kr5_table"), margin=KR5_MARGIN)
+    planner = JointSpacePlanner(checker, name, seed=SEED)
+    start, goal = robot.initial_positions, example1_goal_positions(robot)
+    times, solved, no_path, false_paths = [], 0, 0, 0
+    for _ in range(KR5_QUERIES):
+        result = planner.plan(start, goal, KR5_TIME_LIMIT)
+        if not result.success:
+            no_path += 1
+            continue
+        dense = [
+            a + t * (b - a)
+            for a, b in itertools.pairwise(result.path)
+            for t in np.linspace(0.0, 1.0, max(1, math.ceil(np.max(np.abs(b - a)) / CHECK_STEP)) + 1)
+        ]
+        if min(checker.clearance(q) for q in dense) < KR5_MARGIN:
+            false_paths += 1
+            continue
+        solved += 1
+        times.append(result.planning_time * 1e3)
+    return {
+        "label": f"KR5 table + box, {name}",
+        "connected": KR5_QUERIES,
+        "solved_percent": 100.0 * solved / KR5_QUERIES,
+        "no_path": no_path,
+        "false_paths": false_paths,
+        "median_ms": float(np.median(times)) if times else math.nan,
+        "p90_ms": float(np.percentile(times, 90)) if times else math.nan,
+        "max_ms": float(np.max(times)) if times else math.nan,
+    }
+
+
 def run() -> dict[str, Any]:
     robot = RobotModel.shipped("two_link_planar")
     rows, targets = [], []
@@ -106,7 +149,7 @@ def run() -> dict[str, Any]:
         checker = CollisionChecker(robot, shipped_world(world), margin=MARGIN)
         truth, pairs = None, []
         for name in PLANNERS:
-            continuous = None if wraps else []
+            continuous = robot.joint_names if wraps else ()
             planner = JointSpacePlanner(checker, name, continuous_joints=continuous, seed=SEED)
             if truth is None:
                 truth = ground_truth(radius, MARGIN + planner.padding, wraps)
@@ -119,6 +162,10 @@ def run() -> dict[str, Any]:
                 )
             )
             targets.append(target(f"{row['label']}: false paths", float(row["false_paths"]), 0.0, "", True))
+    for name in PLANNERS:
+        row = measure_kr5(name)
+        rows.append(row)
+        targets.append(target(f"{row['label']}: false paths", float(row["false_paths"]), 0.0, "", True))
     notes = [
         f"{PAIRS} pairs per world (seed {SEED}), margin {MARGIN} m, edge resolution 0.25 deg, time limit "
         f"{TIME_LIMIT:g} s; ground truth: 0.5 deg grid flood fill of the closed-form clearance.",
