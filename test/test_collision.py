@@ -109,3 +109,22 @@ def test_an_empty_world_is_free_everywhere_and_bad_margins_are_refused(two_link)
     bare = RobotModel(re.sub(r"<collision>.*?</collision>", "", two_link.urdf, flags=re.DOTALL))
     with pytest.raises(CollisionModelError, match="no <collision> element"):
         CollisionChecker(bare, parse_world({"objects": [{"name": "b", "shape": "sphere", "radius": 1.0}]}))
+
+
+@pytest.mark.parametrize(("name", "world_name"), [("kuka_kr5", "kr5_table"), ("darwin_mini_arms", "wall")])
+def test_the_sweep_radii_bound_how_fast_the_clearance_changes(name, world_name):
+    """|c(q + dq) - c(q)| <= sum_i R_i |dq_i| (no point of the robot moves farther), where both
+    clearances are separations; R_i from the URDF's geometry, checked on random small steps."""
+    robot = RobotModel.shipped(name)
+    checker = CollisionChecker(robot, shipped_world(world_name))
+    assert np.all(checker.sweep_radii > 0.0)
+    rng, checked, tightest = np.random.default_rng(11), 0, 0.0
+    for q in rng.uniform(robot.lower, robot.upper, (300, robot.nq)):
+        step = rng.uniform(-0.05, 0.05, robot.nq)
+        before, after = checker.clearance(q), checker.clearance(q + step)
+        if min(before, after) <= 0.0:
+            continue
+        bound = float(checker.sweep_radii @ np.abs(step))
+        assert abs(after - before) <= bound + 1e-9, (q.tolist(), step.tolist())
+        tightest, checked = max(tightest, abs(after - before) / bound), checked + 1
+    assert checked > 100 and tightest > 0.2, (checked, tightest)  # the bound is used, not vacuous
