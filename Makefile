@@ -16,13 +16,13 @@ export PYTHONDONTWRITEBYTECODE := 1
 venv: $(STAMP)
 
 $(STAMP): requirements.txt requirements-test.txt requirements-interfaces.txt setup.py setup.cfg \
-		interfaces/build_tf2_msgs.sh $(wildcard interfaces/tf2_msgs/*.* interfaces/tf2_msgs/msg/*)
+		$(wildcard interfaces/*.sh interfaces/*/*.* interfaces/*/msg/* interfaces/*/srv/* interfaces/*/action/*)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip==26.3
 	$(PY) -m pip install --quiet -r requirements-test.txt
 	$(PY) -m pip install --quiet --no-deps --editable .
-	# tf2_msgs/msg/TFMessage, built with the rosidl generators (skipped where tf2_msgs exists).
-	interfaces/build_tf2_msgs.sh $(PY)
+	# tf2_msgs and control_msgs, built with the rosidl generators (each skipped where it exists).
+	interfaces/build_interfaces.sh $(PY)
 	touch $(STAMP)
 
 demo: $(STAMP)

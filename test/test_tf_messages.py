@@ -16,7 +16,7 @@ from geometry_msgs.msg import TransformStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 
-tf2_msgs_msg = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is not built: run interfaces/build_tf2_msgs.sh")
+tf2_msgs_msg = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is not built: run interfaces/build_interfaces.sh")
 TFMessage = tf2_msgs_msg.TFMessage
 
 TYPE_NAME = "tf2_msgs/msg/TFMessage"

@@ -6,7 +6,7 @@
   <description>
     tf2_msgs/msg/TFMessage only, for machines without ROS 2 (the PyPI wheels have no tf2_msgs).
     Same definition, so the same type hash, as ROS 2 Jazzy's tf2_msgs. Built by
-    interfaces/build_tf2_msgs.sh, which skips it wherever a tf2_msgs is already importable.
+    interfaces/build_interfaces.sh, which skips it wherever a tf2_msgs is already importable.
   </description>
   <maintainer email="kinematic-control@example.com">kinematic_control developers</maintainer>
   <license>BSD-3-Clause</license>
