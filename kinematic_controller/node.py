@@ -19,24 +19,19 @@ from typing import Any
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from control_core.control.assembly import build_law, build_output, build_recovery, build_supervisor, task_settings
-from control_core.control.configuration import (
-    CONTROL_FUNCTIONS,
-    TASK_TYPES,
-    TASKS,
-)
-from control_core.control.control_law import DEFAULT_DAMPING, KinematicControlLaw
+from control_core.control.control_law import KinematicControlLaw
 from control_core.control.outputs import limit_velocity
 from control_core.model.manipulability import frame_manipulability
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
 from control_core.references.reference_buffer import ReferenceBuffer
 from control_core.time import seconds
+from kinematic_controller.parameters import PARAMETERS, SCHEMA, task_parameters
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import (
     MessageRejected,
@@ -46,132 +41,7 @@ from ros_adapters.messages import (
     reference_samples,
     time_ns,
 )
-from ros_adapters.node_support import (
-    OK,
-    ROBOT_PARAMETERS,
-    WARN,
-    ConfiguredNode,
-    Diagnostics,
-    ParameterSpec,
-    load_robot,
-    run_node,
-)
-
-PARAMETERS = ROBOT_PARAMETERS + (
-    ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
-    ParameterSpec("task", "pose", "The task function r(q, t), when `tasks` is empty.", choices=TASKS),
-    ParameterSpec(
-        "tasks",
-        [],
-        "Names of a stack of tasks r = [r_1; r_2; ...], each set by <name>.type, <name>.frames, "
-        "<name>.aligned_axis, <name>.offset, <name>.gain, <name>.saturation, <name>.tolerance; "
-        "empty: the single `task`.",
-        read_only=True,
-        empty_type=Parameter.Type.STRING_ARRAY,
-    ),
-    ParameterSpec("position_components", "xyz", "For task partial_pose: the rows of s_e - s_d kept."),
-    ParameterSpec("aligned_axes", "xyz", "For task partial_pose: the axes whose 1 - a_d^T a_e rows are kept."),
-    ParameterSpec(
-        "aligned_axis",
-        "z",
-        "For task position_and_axis: the frame axis aligned with the reference's.",
-        choices=("x", "y", "z"),
-    ),
-    ParameterSpec("control_function", "linear", "F(r), per component.", choices=CONTROL_FUNCTIONS),
-    ParameterSpec("gain", 2.0, "K of the linear and arctan F, A of the power F [1/s].", minimum=1e-9, maximum=1e6),
-    ParameterSpec("saturation", 0.25, "A of the saturated F [unit of r per s].", minimum=1e-9, maximum=1e6),
-    ParameterSpec("tolerance", 0.01, "w_tol of the saturated F [unit of r].", minimum=1e-12, maximum=1e6),
-    ParameterSpec("sharpness", 1.0, "A of the arctan F = -gain arctan(A r).", minimum=1e-12, maximum=1e6),
-    ParameterSpec("exponent", 0.5, "n of the power F = -gain |r|^(n-1) r.", minimum=1e-3, maximum=10.0),
-    ParameterSpec(
-        "damping",
-        DEFAULT_DAMPING,
-        "eps of the damped pseudoinverse (with singularity_robust: eps away from singularities, may be 0).",
-        minimum=0.0,
-        maximum=1e6,
-    ),
-    ParameterSpec(
-        "output_interface",
-        "velocity",
-        "The robot interface commanded: velocity (u), position (q_0 + integral of u) or effort "
-        "(computed torque along that reference).",
-        choices=("velocity", "position", "effort"),
-        read_only=True,
-    ),
-    ParameterSpec(
-        "command_period",
-        0.01,
-        "dt [s] of the position and effort outputs (the robot's cycle).",
-        minimum=1e-6,
-        maximum=1.0,
-        read_only=True,
-    ),
-    ParameterSpec("limit_velocity", True, "Scale u down, keeping its direction, to the URDF velocity limits."),
-    ParameterSpec("effort_kp", 400.0, "Effort output: Kp [1/s^2] of computed torque.", minimum=1e-9, maximum=1e9),
-    ParameterSpec("effort_kd", 40.0, "Effort output: Kd [1/s] of computed torque.", minimum=0.0, maximum=1e9),
-    ParameterSpec("convergence_tolerance", 1e-3, "Converged when every |r_i| is below this.", minimum=0.0, maximum=1e6),
-    ParameterSpec(
-        "singularity_robust",
-        False,
-        "Damping that grows as the smallest singular value of the task's motion Jacobian (J_r; with axis rows "
-        "the frame's J_v rows and J_w) falls below damping_threshold "
-        "(eps = damping + damping_max (1 - (sigma_min / threshold)^2)).",
-    ),
-    ParameterSpec("damping_threshold", 0.05, "sigma_min below which the damping grows.", minimum=1e-9, maximum=1e3),
-    ParameterSpec("damping_max", 0.05, "The damping added at sigma_min = 0.", minimum=0.0, maximum=1e3),
-    ParameterSpec(
-        "secondary_objective",
-        "none",
-        "A motion in the null space of the task: none, joint_centring, limit_distance or manipulability.",
-        choices=("none", "joint_centring", "limit_distance", "manipulability"),
-    ),
-    ParameterSpec("secondary_gain", 0.5, "Gain of the secondary objective.", minimum=1e-9, maximum=1e6),
-    ParameterSpec(
-        "manipulability_rate",
-        10.0,
-        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity ellipsoid's semi-axes of J_v.",
-        minimum=0.1,
-        maximum=1000.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "failure_detection",
-        False,
-        "Detect a stalled task error and apply the notes' remedy: a short random joint motion, then the law again.",
-    ),
-    ParameterSpec(
-        "stall_window",
-        1.0,
-        "Stalled: ||r|| fell by less than stall_min_decrease in this time [s].",
-        minimum=1e-3,
-        maximum=3600.0,
-    ),
-    ParameterSpec(
-        "stall_min_decrease", 0.05, "The fraction ||r|| must fall by per window.", minimum=1e-6, maximum=0.999
-    ),
-    ParameterSpec("recovery_duration", 0.5, "Length of the random motion [s].", minimum=1e-3, maximum=60.0),
-    ParameterSpec(
-        "recovery_amplitude", 1.0, "Peak joint speed of the random motion [rad/s].", minimum=1e-6, maximum=100.0
-    ),
-    ParameterSpec("supervise", False, "Stop before a joint-limit margin or an obstacle's safety distance is crossed."),
-    ParameterSpec(
-        "joint_limit_margin",
-        0.05,
-        "Supervision: distance kept from each position limit [rad or m].",
-        minimum=0.0,
-        maximum=10.0,
-    ),
-    ParameterSpec("obstacles", [], "Supervision: spheres x, y, z, radius [m], four numbers each."),
-    ParameterSpec(
-        "safety_distance", 0.05, "Supervision: least clearance from an obstacle [m].", minimum=0.0, maximum=100.0
-    ),
-    ParameterSpec(
-        "supervised_frames",
-        [],
-        "Supervision: frames kept clear of the obstacles; empty: the end effector.",
-        empty_type=Parameter.Type.STRING_ARRAY,
-    ),
-)
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, load_robot, run_node
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 
@@ -213,27 +83,7 @@ class KinematicControllerNode(ConfiguredNode):
 
     def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
         """<name>.* for each task of the stack; F's parameters default to the global ones."""
-        specs = []
-        for name in values["tasks"]:
-            specs += [
-                ParameterSpec(f"{name}.type", "pose", "The kind of this task.", choices=TASK_TYPES),
-                ParameterSpec(
-                    f"{name}.frames",
-                    [],
-                    "One frame (pose types; empty: the URDF's last) or two (relative_position, midpoint).",
-                    empty_type=Parameter.Type.STRING_ARRAY,
-                ),
-                ParameterSpec(f"{name}.aligned_axis", "z", "For position_and_axis.", choices=("x", "y", "z")),
-                ParameterSpec(f"{name}.position_components", "xyz", "For partial_pose: rows of s_e - s_d."),
-                ParameterSpec(f"{name}.aligned_axes", "xyz", "For partial_pose: the axis rows."),
-                ParameterSpec(f"{name}.offset", [], "relative_position's s_ab0 [m]; empty: from the first state."),
-                ParameterSpec(f"{name}.gain", values["gain"], "This task's gain.", minimum=1e-9, maximum=1e6),
-                ParameterSpec(f"{name}.saturation", values["saturation"], "This task's A.", minimum=1e-9, maximum=1e6),
-                ParameterSpec(
-                    f"{name}.tolerance", values["tolerance"], "This task's w_tol.", minimum=1e-12, maximum=1e6
-                ),
-            ]
-        return specs
+        return [spec for name in values["tasks"] for spec in task_parameters(name, values)]
 
     def configure(self, values: dict[str, Any]) -> None:
         if not hasattr(self, "robot"):
@@ -436,7 +286,7 @@ class KinematicControllerNode(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(KinematicControllerNode, args)
+    return run_node(KinematicControllerNode, args, SCHEMA)
 
 
 if __name__ == "__main__":

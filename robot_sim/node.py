@@ -35,91 +35,10 @@ from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.simulation.drives import CascadedDrives, DriveGains
 from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
+from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
-from ros_adapters.node_support import (
-    OK,
-    ROBOT_PARAMETERS,
-    WARN,
-    ConfiguredNode,
-    Diagnostics,
-    ParameterSpec,
-    load_robot,
-    run_node,
-)
-
-PARAMETERS = (
-    *ROBOT_PARAMETERS,
-    ParameterSpec("mode", "realtime", "How time advances.", choices=("realtime", "lockstep"), read_only=True),
-    ParameterSpec("dt", 0.01, "Integration and publishing step [s].", minimum=1e-6, maximum=1.0, read_only=True),
-    ParameterSpec(
-        "initial_positions", [], "Joint positions at start [rad or m]; empty: the robot's own.", read_only=True
-    ),
-    ParameterSpec(
-        "command_timeout",
-        0.1,
-        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
-        minimum=1e-3,
-        maximum=3600.0,
-    ),
-    ParameterSpec(
-        "enforce_joint_limits",
-        True,
-        "Keep positions, velocities and efforts within the URDF limits. False gives the notes' ideal integrator.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", minimum=1, read_only=True
-    ),
-    ParameterSpec(
-        "lower_level_control",
-        False,
-        "Track velocity and position commands with per-joint cascaded drives on the dynamic model "
-        "(config/drives/<robot>.yaml) instead of ideally.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "end_effector_frame", "", "The frame pose_command moves; empty: the URDF's last frame.", read_only=True
-    ),
-    ParameterSpec(
-        "ik_position_tolerance",
-        1e-4,
-        "Pose interface: IK position tolerance [m].",
-        minimum=1e-9,
-        maximum=1.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "ik_orientation_tolerance",
-        1e-3,
-        "Pose interface: IK orientation tolerance [rad].",
-        minimum=1e-9,
-        maximum=3.2,
-        read_only=True,
-    ),
-    ParameterSpec("ik_position_only", False, "Pose interface: solve the position alone (planar arms).", read_only=True),
-    ParameterSpec(
-        "publish_tf",
-        True,
-        "Publish /tf (moving joints) and /tf_static (fixed joints) as robot_state_publisher.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "lockstep_tf_rate",
-        50.0,
-        "Lockstep: at most this many /tf messages per wall second (a viewer needs no more; each costs ~0.2 ms "
-        "of a step). In real time /tf goes with every state.",
-        minimum=0.1,
-        maximum=1e6,
-    ),
-    ParameterSpec(
-        "lockstep_resend_period",
-        0.25,
-        "Lockstep: wall seconds between repeats of the state while no command comes.",
-        minimum=0.01,
-        maximum=60.0,
-    ),
-)
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, load_robot, run_node
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -337,7 +256,7 @@ def _transforms_for(pairs: list[LinkPair]) -> list[TransformStamped]:
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(RobotSimNode, args)
+    return run_node(RobotSimNode, args, SCHEMA)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -26,6 +26,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from control_core.model.robot_model import RobotModel, RobotModelError
+
+if TYPE_CHECKING:
+    from ros_adapters.schema import NodeSchema
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
@@ -50,6 +53,24 @@ class ParameterSpec:
     read_only: bool = False
     #: The element type of an array parameter whose default is empty.
     empty_type: Parameter.Type = Parameter.Type.DOUBLE_ARRAY
+
+    @property
+    def type(self) -> Parameter.Type:
+        """The parameter's type: the default's, or `empty_type` for an empty list."""
+        return self.empty_type if self.default == [] else Parameter.Type.from_parameter_value(self.default)
+
+    def signature(self) -> str:
+        """name (type, default, range or choices, read-only), as --help shows it."""
+        facts = [TYPE_NAMES[self.type], f"default {format_value(self.default)}"]
+        if self.minimum is not None or self.maximum is not None:
+            low = "-inf" if self.minimum is None else format_value(self.minimum)
+            high = "inf" if self.maximum is None else format_value(self.maximum)
+            facts.append(f"range [{low}, {high}]")
+        if self.choices:
+            facts.append(f"one of {', '.join(self.choices)}")
+        if self.read_only:
+            facts.append("read-only")
+        return f"{self.name} ({'; '.join(facts)})"
 
     def descriptor(self) -> ParameterDescriptor:
         description = self.description
@@ -83,6 +104,29 @@ class ParameterSpec:
         return None
 
 
+TYPE_NAMES = {
+    Parameter.Type.BOOL: "bool",
+    Parameter.Type.INTEGER: "integer",
+    Parameter.Type.DOUBLE: "double",
+    Parameter.Type.STRING: "string",
+    Parameter.Type.BOOL_ARRAY: "bool[]",
+    Parameter.Type.INTEGER_ARRAY: "integer[]",
+    Parameter.Type.DOUBLE_ARRAY: "double[]",
+    Parameter.Type.STRING_ARRAY: "string[]",
+}
+
+
+def format_value(value: Any) -> str:
+    """A parameter value as it is typed after `-p name:=` (true, 0.01, [a, b]; "" for an empty string)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(format_value(item) for item in value) + "]"
+    if value == "":
+        return '""'
+    return str(value)
+
+
 ROBOT_PARAMETERS = (
     ParameterSpec("robot", "kuka_kr5", "A shipped robot by name (config/robots/<name>.urdf).", read_only=True),
     ParameterSpec("robot_description_file", "", "Path of a URDF file; overrides 'robot'.", read_only=True),
@@ -113,12 +157,33 @@ class ConfiguredNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def _declare(self, specs: Sequence[ParameterSpec]) -> None:
+        """Declare each spec's parameter with a value: the override given, else the default."""
         for spec in specs:
             self._specs[spec.name] = spec
-            # An empty list says nothing of its element type: float arrays unless said otherwise.
-            default = spec.empty_type if spec.default == [] else spec.default
-            self.declare_parameter(spec.name, default, spec.descriptor())
-            self.parameter_values[spec.name] = _value_or_default(self.get_parameter_or(spec.name).value, spec.default)
+            if spec.default == []:
+                self._declare_empty_list(spec)
+            else:
+                self.declare_parameter(spec.name, spec.default, spec.descriptor())
+            self.parameter_values[spec.name] = _value_or_default(self.get_parameter(spec.name).value, spec.default)
+
+    def _declare_empty_list(self, spec: ParameterSpec) -> None:
+        """Declare an array parameter whose default is empty with the empty list of its type as value.
+
+        rclpy 7.1.6's declare_parameter cannot: it takes [] for a byte array, and a parameter
+        declared with its type alone has no value, for which the get_parameters service answers
+        nothing at all (`ros2 param dump` prints `{}`, `ros2 param get` "Parameter not set").
+        So this takes the declaration's own last step with the typed value. An empty list in a
+        params file (what `ros2 param dump` writes) or `-p name:=[]` arrives as an override
+        with no value: it is the empty list too.
+        """
+        override = self._parameter_overrides.get(spec.name)
+        if override is None or override.value is None:
+            parameter = Parameter(spec.name, spec.type, [])
+        else:  # a value of another type is refused by the declaration, as declare_parameter does
+            parameter = Parameter(spec.name, value=override.value)
+        descriptor = spec.descriptor()
+        descriptor.type = spec.type.value
+        self._declare_parameter_common([parameter], {spec.name: descriptor})
 
     def more_parameters(self, values: dict[str, Any]) -> Sequence[ParameterSpec]:
         """Parameters to declare after the fixed ones, from their values (none by default)."""
@@ -194,14 +259,29 @@ class Diagnostics:
         self._publisher.publish(array)
 
 
-def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
+def help_requested(argv: Sequence[str]) -> bool:
+    """True when the user's own arguments (after argv[0], the program, and before --ros-args) hold -h or --help."""
+    arguments = list(argv[1:])
+    if "--ros-args" in arguments:
+        arguments = arguments[: arguments.index("--ros-args")]
+    return any(argument in ("-h", "--help") for argument in arguments)
+
+
+def run_node(
+    node_factory: Callable[[], Node], args: list[str] | None = None, schema: NodeSchema | None = None
+) -> int:
     """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
 
+    `args` is the whole command line, program first (sys.argv when None). With -h or --help
+    it prints the schema's help and returns 0, with no rclpy init and no node.
     A node that cannot start (bad parameters, unknown robot) prints the reason and
     returns 2, with no traceback. A node that ends by itself sets `finished` (its last
     messages get half a second to reach reliable subscribers); one whose work can break
     for good names the exceptions in `fatal_errors`: they are printed in one line, exit 2.
     """
+    if schema is not None and help_requested(sys.argv if args is None else args):
+        print(schema.help_text())
+        return 0
     rclpy.init(args=args)
     try:
         node = node_factory()

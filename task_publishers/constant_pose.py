@@ -17,29 +17,15 @@ from control_core.model.robot_model import Kinematics, RobotModelError
 from control_core.references.trajectories import ConstantPose, offset_pose
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import MessageRejected
-from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
+from ros_adapters.node_support import load_robot, run_node
+from task_publishers.parameters import CONSTANT_POSE, CONSTANT_POSE_PARAMETERS
 from task_publishers.reference_publisher import ReferencePublisherNode, vector
-
-PARAMETERS = ROBOT_PARAMETERS + (
-    ParameterSpec("position", [0.0, 0.0, 0.0], "s_d [m], or the offset in world axes when relative."),
-    ParameterSpec(
-        "orientation_rpy",
-        [0.0, 0.0, 0.0],
-        "Roll, pitch, yaw [rad] of R_d, or about the frame's own axes when relative.",
-    ),
-    ParameterSpec(
-        "relative_to_start",
-        False,
-        "Offset the start pose of the end effector instead of an absolute pose.",
-        read_only=True,
-    ),
-)
 
 
 class ConstantPosePublisherNode(ReferencePublisherNode):
     def __init__(self, **kwargs: Any) -> None:
         self.start_subscription = None
-        super().__init__("constant_pose_publisher", PARAMETERS, **kwargs)
+        super().__init__("constant_pose_publisher", CONSTANT_POSE_PARAMETERS, **kwargs)
         if self.parameter_values["relative_to_start"]:
             self.robot = load_robot(self.parameter_values)
             self.joint_order = JointOrder(self.robot.joint_names)
@@ -73,7 +59,7 @@ class ConstantPosePublisherNode(ReferencePublisherNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(ConstantPosePublisherNode, args)
+    return run_node(ConstantPosePublisherNode, args, CONSTANT_POSE)
 
 
 if __name__ == "__main__":

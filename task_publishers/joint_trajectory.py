@@ -16,14 +16,9 @@ from trajectory_msgs.msg import JointTrajectory
 from control_core.references.joint_reference import JointReference
 from control_core.references.trajectories import JointTrajectory as JointTrajectoryCurve
 from ros_adapters.messages import joint_reference_points_message
-from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
-from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
-
-PARAMETERS = (
-    *ROBOT_PARAMETERS,
-    TIMES_PARAMETER,
-    ParameterSpec("positions", [], "q_k [rad or m], n per waypoint, in the robot's joint order."),
-)
+from ros_adapters.node_support import load_robot, run_node
+from task_publishers.parameters import JOINT_TRAJECTORY, JOINT_TRAJECTORY_PARAMETERS
+from task_publishers.reference_publisher import ReferencePublisherNode, timed_waypoints, vectors
 
 
 class JointTrajectoryPublisherNode(ReferencePublisherNode):
@@ -33,7 +28,7 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
     message_type = JointTrajectory
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("joint_trajectory_publisher", PARAMETERS, **kwargs)
+        super().__init__("joint_trajectory_publisher", JOINT_TRAJECTORY_PARAMETERS, **kwargs)
 
     def configure(self, values: dict[str, Any]) -> None:
         if not hasattr(self, "robot"):
@@ -47,7 +42,7 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(JointTrajectoryPublisherNode, args)
+    return run_node(JointTrajectoryPublisherNode, args, JOINT_TRAJECTORY)
 
 
 if __name__ == "__main__":

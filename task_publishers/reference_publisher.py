@@ -33,57 +33,15 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from control_core.references.pose_reference import PoseReference
-from control_core.references.trajectories import PLANES, Trajectory, rotation_with_z_along
+from control_core.references.trajectories import Trajectory, rotation_with_z_along
 from control_core.time import seconds
 from ros_adapters.messages import reference_points_message, time_ns
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
-
-COMMON_PARAMETERS = (
-    ParameterSpec(
-        "end_effector_frame", "", "The frame the reference is for (joint_names); empty: the controller's own."
-    ),
-    ParameterSpec("frame_id", "base_link", "The world frame the poses are expressed in.", read_only=True),
-    ParameterSpec(
-        "publish_rate",
-        100.0,
-        "Samples per second in wall time (with use_sim_time: one per /clock tick).",
-        minimum=0.1,
-        maximum=10_000.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "points_per_message",
-        1,
-        "With use_sim_time: the samples of this many /clock ticks in each message (t, t + dt, ...); "
-        "ignored in wall time.",
-        minimum=1,
-        maximum=10_000,
-        read_only=True,
-    ),
-)
-
-
-#: The waypoint streams' (waypoints, joint_trajectory) times.
-TIMES_PARAMETER = ParameterSpec("times", [0.0, 2.0], "t_k [s] of each waypoint, strictly increasing.")
-
-
-def planar_curve_parameters(
-    center_description: str, angular_speed: float, angular_speed_description: str, plane_description: str
-) -> tuple[ParameterSpec, ...]:
-    """The parameters of a closed curve in a world plane with a fixed orientation (circle, lemniscate):
-    center, angular_speed (default `angular_speed`), plane, phase and fixed_axis, with the curve's own
-    descriptions."""
-    return (
-        ParameterSpec("center", [0.0, 0.6, 0.6], center_description),
-        ParameterSpec("angular_speed", angular_speed, angular_speed_description, minimum=-1e3, maximum=1e3),
-        ParameterSpec("plane", "xz", plane_description, choices=PLANES),
-        ParameterSpec("phase", 0.0, "phi [rad] at t = 0.", minimum=-1e3, maximum=1e3),
-        ParameterSpec("fixed_axis", [0.0, 1.0, 0.0], "The direction of the reference frame's z axis (constant)."),
-    )
+from task_publishers.parameters import COMMON_PARAMETERS
 
 
 def fixed_rotation(values: dict[str, Any]) -> np.ndarray:
-    """The constant R_d of `planar_curve_parameters`: the world z axis turned onto fixed_axis."""
+    """The constant R_d of the planar curves (task_publishers.parameters): the world z axis turned onto fixed_axis."""
     return rotation_with_z_along(vector(values["fixed_axis"], "fixed_axis"))
 
 

@@ -13,19 +13,14 @@ from typing import Any
 import pinocchio as pin
 
 from control_core.references.trajectories import Waypoints
-from ros_adapters.node_support import ParameterSpec, run_node
-from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
-
-PARAMETERS = (
-    TIMES_PARAMETER,
-    ParameterSpec("positions", [0.3, 0.5, 0.6, 0.0, 0.6, 0.5], "s_k [m], three per waypoint."),
-    ParameterSpec("orientations_rpy", [], "R_k as roll, pitch, yaw [rad], three per waypoint; empty: identity."),
-)
+from ros_adapters.node_support import run_node
+from task_publishers.parameters import WAYPOINTS, WAYPOINTS_PARAMETERS
+from task_publishers.reference_publisher import ReferencePublisherNode, timed_waypoints, vectors
 
 
 class WaypointsPublisherNode(ReferencePublisherNode):
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("waypoints_publisher", PARAMETERS, **kwargs)
+        super().__init__("waypoints_publisher", WAYPOINTS_PARAMETERS, **kwargs)
 
     def configure(self, values: dict[str, Any]) -> None:
         times = list(values["times"])
@@ -38,7 +33,7 @@ class WaypointsPublisherNode(ReferencePublisherNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(WaypointsPublisherNode, args)
+    return run_node(WaypointsPublisherNode, args, WAYPOINTS)
 
 
 if __name__ == "__main__":

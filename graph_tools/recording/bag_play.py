@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import QosDurability, QosReliability
@@ -37,50 +36,11 @@ from tqdm import tqdm
 
 from graph_tools.recording.bag_record import message_class
 from graph_tools.recording.bags import QUEUE_DEPTH, BagReadError, open_bag
+from graph_tools.recording.parameters import BAG_PLAY, BAG_PLAY_PARAMETERS
 from ros_adapters.messages import time_msg
-from ros_adapters.node_support import ConfiguredNode, ParameterSpec, run_node
+from ros_adapters.node_support import ConfiguredNode, run_node
 
 CLOCK_TOPIC = "/clock"
-
-PARAMETERS = (
-    ParameterSpec("bag", "", "Path of the bag (its directory).", read_only=True),
-    ParameterSpec("rate", 1.0, "Bag seconds per wall second.", minimum=1e-6, maximum=1e6, read_only=True),
-    ParameterSpec("loop", False, "Play again from the start at the end.", read_only=True),
-    ParameterSpec(
-        "topics",
-        [],
-        "Topics to play (relative names are resolved); empty: all.",
-        read_only=True,
-        empty_type=Parameter.Type.STRING_ARRAY,
-    ),
-    ParameterSpec("start_offset", 0.0, "Bag seconds to skip at the start.", minimum=0.0, read_only=True),
-    ParameterSpec(
-        "clock", False, "Publish /clock with the bag's time (the bag's own /clock is not played).", read_only=True
-    ),
-    ParameterSpec(
-        "clock_rate",
-        40.0,
-        "With clock: /clock messages per wall second between messages.",
-        minimum=0.1,
-        maximum=10000.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "tick_period", 0.002, "Wall seconds between looks for due messages.", minimum=1e-4, maximum=1.0, read_only=True
-    ),
-    ParameterSpec(
-        "progress_period", 5.0, "Wall seconds between progress lines in the log.", minimum=0.01, read_only=True
-    ),
-    ParameterSpec(
-        "progress_bar",
-        "auto",
-        "A progress bar on stderr: auto (when stderr is a terminal; else log lines), on, off (log lines).",
-        choices=("auto", "on", "off"),
-        read_only=True,
-    ),
-    ParameterSpec("autoplay", True, "Play on a timer; false: only play_until / publish_next do.", read_only=True),
-)
-
 
 @dataclass(frozen=True)
 class BagMessage:
@@ -122,7 +82,7 @@ class BagPlayer(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.iterator: Iterator[BagMessage] | None = None
         self.bar: tqdm | None = None
-        super().__init__("bag_play", PARAMETERS, **kwargs)
+        super().__init__("bag_play", BAG_PLAY_PARAMETERS, **kwargs)
         values = self.parameter_values
         self.path = Path(values["bag"])
         with open_bag(self.path) as reader:
@@ -302,7 +262,7 @@ class BagPlayer(ConfiguredNode):
 
 def main(args: list[str] | None = None) -> int:
     """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
-    return run_node(BagPlayer, args)
+    return run_node(BagPlayer, args, BAG_PLAY)
 
 
 if __name__ == "__main__":

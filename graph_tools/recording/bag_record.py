@@ -38,49 +38,8 @@ from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLi
 from rosbags.rosbag2 import Writer, WriterError
 
 from graph_tools.recording.bags import QUEUE_DEPTH, STORAGE_PLUGINS, jazzy_typestore
-from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, run_node
-
-DEFAULT_TOPICS = [
-    "joint_states",
-    "velocity_commands",
-    "position_commands",
-    "effort_commands",
-    "pose_command",
-    "task_error",
-    "manipulability",
-    "reference",
-    "joint_reference",
-    "target_pose",
-    "robot_description",
-    "/tf",
-    "/tf_static",
-    "/clock",
-    "/diagnostics",
-]
-
-PARAMETERS = (
-    ParameterSpec(
-        "output", "", "Directory of the new bag; must not exist. Empty: rosbag2_<date>-<time>.", read_only=True
-    ),
-    ParameterSpec("storage", "mcap", "Storage plugin of the bag.", choices=("mcap", "sqlite3"), read_only=True),
-    ParameterSpec("topics", DEFAULT_TOPICS, "Topics to record (relative names are resolved).", read_only=True),
-    ParameterSpec(
-        "discovery_period",
-        0.2,
-        "Wall seconds between looks at the graph for new topics.",
-        minimum=0.01,
-        maximum=60.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "flush_period",
-        1.0,
-        "Wall seconds between writes of the pending messages to the disk (what a kill -9 can lose at most).",
-        minimum=0.01,
-        maximum=3600.0,
-        read_only=True,
-    ),
-)
+from graph_tools.recording.parameters import BAG_RECORD, BAG_RECORD_PARAMETERS
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, run_node
 
 
 def message_class(type_name: str) -> type:
@@ -130,7 +89,7 @@ def subscription_qos(publishers: list[TopicEndpointInfo]) -> QoSProfile:
 class BagRecorder(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.writer: Writer | None = None
-        super().__init__("bag_record", PARAMETERS, **kwargs)
+        super().__init__("bag_record", BAG_RECORD_PARAMETERS, **kwargs)
         values = self.parameter_values
         self.typestore = jazzy_typestore()
         self.wanted = {self.resolve_topic_name(topic) for topic in values["topics"]}
@@ -258,7 +217,7 @@ class BagRecorder(ConfiguredNode):
 
 def main(args: list[str] | None = None) -> int:
     """Record until SIGINT/SIGTERM; destroying the node closes the bag."""
-    return run_node(BagRecorder, args)
+    return run_node(BagRecorder, args, BAG_RECORD)
 
 
 if __name__ == "__main__":

@@ -23,33 +23,17 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from control_core.references.pose_reference import PoseReference
 from graph_tools.views import meshcat_server
+from graph_tools.views.parameters import LIVE_VIEW, LIVE_VIEW_PARAMETERS
 from graph_tools.views.scene import RobotScene, SceneRecorder
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import MessageRejected, pose_reference, reference_samples
 from ros_adapters.node_support import (
     OK,
-    ROBOT_PARAMETERS,
     WARN,
     ConfiguredNode,
     Diagnostics,
-    ParameterSpec,
     load_robot,
     run_node,
-)
-
-PARAMETERS = (
-    *ROBOT_PARAMETERS,
-    ParameterSpec(
-        "end_effector_frame", "", "The frame whose path is drawn; empty: the robot's last frame.", read_only=True
-    ),
-    ParameterSpec(
-        "rate", 30.0, "Scene updates per wall second, at most [Hz].", minimum=0.1, maximum=240.0, read_only=True
-    ),
-    ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
-    ParameterSpec("serve", True, "Start a meshcat server on 127.0.0.1; false: keep the scene only.", read_only=True),
-    ParameterSpec(
-        "zmq_url", "", "A running meshcat server's ZeroMQ address (tcp://127.0.0.1:6000) to draw on.", read_only=True
-    ),
 )
 
 
@@ -58,7 +42,7 @@ class LiveViewNode(ConfiguredNode):
 
     def __init__(self, **kwargs: Any) -> None:
         self.window = None
-        super().__init__("live_view", PARAMETERS, **kwargs)
+        super().__init__("live_view", LIVE_VIEW_PARAMETERS, **kwargs)
         values = self.parameter_values
         if values["zmq_url"]:
             self.window = meshcat_server.connect(values["zmq_url"])
@@ -156,7 +140,7 @@ class LiveViewNode(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(LiveViewNode, args)
+    return run_node(LiveViewNode, args, LIVE_VIEW)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,103 @@
+"""robot_sim's parameters and topics: the specs the node declares and --help prints."""
+
+from __future__ import annotations
+
+from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.schema import NodeSchema, Topic
+
+PARAMETERS = (
+    *ROBOT_PARAMETERS,
+    ParameterSpec("mode", "realtime", "How time advances.", choices=("realtime", "lockstep"), read_only=True),
+    ParameterSpec("dt", 0.01, "Integration and publishing step [s].", minimum=1e-6, maximum=1.0, read_only=True),
+    ParameterSpec(
+        "initial_positions", [], "Joint positions at start [rad or m]; empty: the robot's own.", read_only=True
+    ),
+    ParameterSpec(
+        "command_timeout",
+        0.1,
+        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
+        minimum=1e-3,
+        maximum=3600.0,
+    ),
+    ParameterSpec(
+        "enforce_joint_limits",
+        True,
+        "Keep positions, velocities and efforts within the URDF limits. False gives the notes' ideal integrator.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", minimum=1, read_only=True
+    ),
+    ParameterSpec(
+        "lower_level_control",
+        False,
+        "Track velocity and position commands with per-joint cascaded drives on the dynamic model "
+        "(config/drives/<robot>.yaml) instead of ideally.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "end_effector_frame", "", "The frame pose_command moves; empty: the URDF's last frame.", read_only=True
+    ),
+    ParameterSpec(
+        "ik_position_tolerance",
+        1e-4,
+        "Pose interface: IK position tolerance [m].",
+        minimum=1e-9,
+        maximum=1.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "ik_orientation_tolerance",
+        1e-3,
+        "Pose interface: IK orientation tolerance [rad].",
+        minimum=1e-9,
+        maximum=3.2,
+        read_only=True,
+    ),
+    ParameterSpec("ik_position_only", False, "Pose interface: solve the position alone (planar arms).", read_only=True),
+    ParameterSpec(
+        "publish_tf",
+        True,
+        "Publish /tf (moving joints) and /tf_static (fixed joints) as robot_state_publisher.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "lockstep_tf_rate",
+        50.0,
+        "Lockstep: at most this many /tf messages per wall second (a viewer needs no more; each costs ~0.2 ms "
+        "of a step). In real time /tf goes with every state.",
+        minimum=0.1,
+        maximum=1e6,
+    ),
+    ParameterSpec(
+        "lockstep_resend_period",
+        0.25,
+        "Lockstep: wall seconds between repeats of the state while no command comes.",
+        minimum=0.01,
+        maximum=60.0,
+    ),
+)
+
+
+COMMAND = "std_msgs/msg/Float64MultiArray"
+
+SCHEMA = NodeSchema(
+    executable="robot_sim",
+    summary="The simulated robot: integrates the commands of four interfaces within the URDF's limits and "
+    "publishes the joint states, in real time (a wall-clock timer) or in lockstep (one step per command, "
+    "/clock published).",
+    parameters=PARAMETERS,
+    subscribes=(
+        Topic("velocity_commands", COMMAND, "u [rad/s or m/s], in the joint order of joint_states."),
+        Topic("position_commands", COMMAND, "q_d [rad or m], reached at most at the velocity limits."),
+        Topic("effort_commands", COMMAND, "tau [N m or N]; the sim integrates the rigid-body dynamics."),
+        Topic("pose_command", "geometry_msgs/msg/PoseStamped", "An end-effector pose in the base frame (IK)."),
+    ),
+    publishes=(
+        Topic("joint_states", "sensor_msgs/msg/JointState", "Name, position, velocity, effort, every step."),
+        Topic("robot_description", "std_msgs/msg/String", "The URDF in use, transient local."),
+        Topic("/clock", "rosgraph_msgs/msg/Clock", "The sim's time, in lockstep mode."),
+        Topic("/tf, /tf_static", "tf2_msgs/msg/TFMessage", "Link transforms from the FK (publish_tf)."),
+        Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Interface, command counts, watchdog, 1 Hz."),
+    ),
+)
