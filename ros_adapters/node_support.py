@@ -174,10 +174,10 @@ class ConfiguredNode(Node):
         nothing at all (`ros2 param dump` prints `{}`, `ros2 param get` "Parameter not set").
         So this takes the declaration's own last step with the typed value. An empty list in a
         params file (what `ros2 param dump` writes) or `-p name:=[]` arrives as an override
-        with no value: it is the empty list too.
+        with no value, and an empty Python list as a byte array: both are the empty list too.
         """
         override = self._parameter_overrides.get(spec.name)
-        if override is None or override.value is None:
+        if override is None or not override.value:  # none, no value, or an empty list of any type
             parameter = Parameter(spec.name, spec.type, [])
         else:  # a value of another type is refused by the declaration, as declare_parameter does
             parameter = Parameter(spec.name, value=override.value)

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 import yaml
-from graph import parameters
+from graph import Graph
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -80,23 +80,10 @@ def dump_file(node_name: str, values: dict[str, Any]) -> str:
     return yaml.dump({f"/{node_name}": {"ros__parameters": nested}}, default_flow_style=False)
 
 
-def start(graph, case: str, **arguments: Any):
-    node_class, values = NODES[case]
-    node = node_class(context=graph.context, parameter_overrides=parameters(**values), **arguments)
-    graph.nodes.append(node)
-    graph.executor.add_node(node)
-    return node
-
-
-def stop(graph, node) -> None:
-    graph.executor.remove_node(node)
-    graph.nodes.remove(node)
-    node.destroy_node()
-
-
 @pytest.mark.parametrize("case", sorted(NODES))
 def test_every_listed_parameter_has_a_value_and_a_dump_loads_back(graph, tmp_path, case):
-    node = start(graph, case)
+    node_class, overrides = NODES[case]
+    node = graph.add(node_class, **overrides)
     name = node.get_name()
     values, types = dump(graph, name)
     declared = set(node._specs)  # every spec the node declared, the per-task ones included
@@ -105,15 +92,17 @@ def test_every_listed_parameter_has_a_value_and_a_dump_loads_back(graph, tmp_pat
         assert values[parameter] == [], parameter
         assert types[parameter] in (ParameterType.PARAMETER_DOUBLE_ARRAY, ParameterType.PARAMETER_STRING_ARRAY)
     print(f"{case}: {len(values)} parameters listed, {len(values)} with a value")  # the count, for the report
-    stop(graph, node)
+    graph.executor.remove_node(node)
+    graph.nodes.remove(node)
+    node.destroy_node()  # its name is the new node's; the first graph is not spun again (queued timer events)
 
     path = tmp_path / "dump.yaml"
     path.write_text(dump_file(name, values))
-    node_class, _ = NODES[case]
-    again = node_class(context=graph.context, cli_args=["--ros-args", "--params-file", str(path)])
-    graph.nodes.append(again)
-    graph.executor.add_node(again)
-    reloaded, reloaded_types = dump(graph, name)
+    with Graph() as second:
+        again = NODES[case][0](context=second.context, cli_args=["--ros-args", "--params-file", str(path)])
+        second.nodes.append(again)
+        second.executor.add_node(again)
+        reloaded, reloaded_types = dump(second, name)
     assert reloaded == values
     assert reloaded_types == types
 
@@ -135,3 +124,11 @@ def test_an_empty_list_in_a_params_file_keeps_the_parameter_type(graph, tmp_path
         assert controller.describe_parameter(name).type == kind
     changed = controller.set_parameters_atomically([Parameter("supervised_frames", value=["tool0"])])
     assert changed.successful, changed.reason
+
+
+def test_an_empty_python_list_given_in_code_is_the_empty_list_of_the_parameter_type(graph):
+    """Parameter("tasks", value=[]) is a byte array to rclpy; the node takes it as the empty string list."""
+    controller = graph.add(KinematicControllerNode, tasks=[], obstacles=[])
+    assert controller.get_parameter("tasks").type_ == Parameter.Type.STRING_ARRAY
+    assert controller.get_parameter("obstacles").type_ == Parameter.Type.DOUBLE_ARRAY
+    assert controller.get_parameter("tasks").value == [] and controller.law.task.dimension == 6
