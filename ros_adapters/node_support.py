@@ -267,9 +267,7 @@ def help_requested(argv: Sequence[str]) -> bool:
     return any(argument in ("-h", "--help") for argument in arguments)
 
 
-def run_node(
-    node_factory: Callable[[], Node], args: list[str] | None = None, schema: NodeSchema | None = None
-) -> int:
+def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, schema: NodeSchema | None = None) -> int:
     """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
 
     `args` is the whole command line, program first (sys.argv when None). With -h or --help

@@ -69,4 +69,3 @@ class NodeSchema:
 def _entry(title: str, text: str, width: int) -> str:
     body = textwrap.fill(text, width, initial_indent="      ", subsequent_indent="      ")
     return f"  {title}\n{body}"
-

@@ -42,6 +42,7 @@ from ros_adapters.node_support import ConfiguredNode, run_node
 
 CLOCK_TOPIC = "/clock"
 
+
 @dataclass(frozen=True)
 class BagMessage:
     topic: str

@@ -94,7 +94,13 @@ BAG_RECORD = NodeSchema(
     "Records topics of the graph into a new rosbag2 bag (mcap or sqlite3) until SIGINT or SIGTERM, "
     "flushing every flush_period; bag_repair recovers a bag whose recorder was killed.",
     BAG_RECORD_PARAMETERS,
-    subscribes=(Topic("the topics parameter's", "each as its publishers offer it", "Written as received (CDR)."),),
+    subscribes=(
+        Topic(
+            "<each name in topics>",
+            "its publishers' type",
+            "Subscribed once a publisher appears, with the QoS offered; written as received (CDR).",
+        ),
+    ),
     publishes=(Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Messages recorded per topic, 1 Hz."),),
 )
 BAG_PLAY = NodeSchema(
@@ -103,7 +109,11 @@ BAG_PLAY = NodeSchema(
     "ends at the bag's end unless loop.",
     BAG_PLAY_PARAMETERS,
     publishes=(
-        Topic("the bag's topics (or the topics parameter's)", "as recorded", "The recorded bytes, offered QoS."),
+        Topic(
+            "<each topic of the bag, or of topics>",
+            "as recorded",
+            "The recorded bytes, offering the QoS the recorder saw offered.",
+        ),
         Topic("/clock", "rosgraph_msgs/msg/Clock", "With clock: the bag's time, at clock_rate."),
     ),
 )
