@@ -132,3 +132,5 @@ def test_an_empty_python_list_given_in_code_is_the_empty_list_of_the_parameter_t
     assert controller.get_parameter("tasks").type_ == Parameter.Type.STRING_ARRAY
     assert controller.get_parameter("obstacles").type_ == Parameter.Type.DOUBLE_ARRAY
     assert controller.get_parameter("tasks").value == [] and controller.law.task.dimension == 6
+    refused = controller.set_parameters([Parameter("tasks", value=["reach"])])[0]
+    assert not refused.successful and "read-only" in refused.reason, "tasks stays read-only"
