@@ -5,9 +5,17 @@ Publishes `joint_states` (name, position, velocity, effort) every step and
 joint order of `joint_states` (the ros2_control forward_command_controller convention):
 - `velocity_commands`, `position_commands`, `effort_commands` (std_msgs/Float64MultiArray);
 - `pose_command` (geometry_msgs/PoseStamped in the base frame): the sim solves IK itself.
-The last stream received is the active interface. Without a command for `command_timeout`
-seconds (realtime mode) the watchdog stops the robot: velocity goes to zero, position and
-pose hold, effort holds the pose with gravity compensation; the next valid command clears it.
+The last stream received is the active interface. Velocity and effort commands are rates and
+torques held by zero-order hold; position and pose commands are setpoints, reached and held
+(ros2_control's forward position controller has no timeout). Without a command for
+`command_timeout` seconds (realtime mode) on an interface in `watchdog_interfaces` (default
+velocity and effort) the watchdog stops the robot: velocity goes to zero, position and pose
+hold where the robot is, effort holds the pose with gravity compensation; the next valid
+command clears it.
+
+Logged at info: interface switches, the watchdog's trips and clears, accepted parameter
+changes; refused commands as warnings, each reason once (then every 10 s with a count); each
+step at debug (`--ros-args --log-level debug`).
 
 Modes:
 - realtime: a wall-clock timer steps the robot every dt with zero-order hold of the last
@@ -23,9 +31,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import PoseStamped, TransformStamped
+from rclpy.logging import LoggingSeverity
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -34,9 +44,16 @@ from std_msgs.msg import Float64MultiArray, String
 from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.simulation.drives import CascadedDrives, DriveGains
-from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
+from control_core.simulation.simulator import (
+    STREAMED_INTERFACES,
+    CommandRejected,
+    Interface,
+    SimulatedRobot,
+    watched_interfaces,
+)
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
+from ros_adapters.node_logging import RefusalLog, log_parameter_changes
 from ros_adapters.node_support import (
     OK,
     ROBOT_PARAMETERS,
@@ -58,7 +75,8 @@ PARAMETERS = (
     ParameterSpec(
         "command_timeout",
         0.1,
-        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
+        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode; "
+        "the interfaces in watchdog_interfaces).",
         minimum=1e-3,
         maximum=3600.0,
     ),
@@ -119,6 +137,13 @@ PARAMETERS = (
         minimum=0.01,
         maximum=60.0,
     ),
+    ParameterSpec(
+        "watchdog_interfaces",
+        [interface.value for interface in Interface if interface in STREAMED_INTERFACES],
+        "The interfaces whose command stream the watchdog stops after command_timeout, any of velocity, "
+        "position, pose, effort. Velocity and effort commands are rates and torques; position and pose "
+        "commands are setpoints, held with no timeout as ros2_control's forward position controller does.",
+    ),
 )
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -146,6 +171,7 @@ class RobotSimNode(ConfiguredNode):
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
+        self.refusal_log = RefusalLog()
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -158,14 +184,18 @@ class RobotSimNode(ConfiguredNode):
         self.tf = self._start_tf() if values["publish_tf"] else None
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
+        log_parameter_changes(self)
         self.get_logger().info(
             f"{self.robot.name}: {self.robot.nq} joints {self.robot.joint_names}, {values['mode']} mode, "
-            f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}"
+            f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}, "
+            f"watchdog on {self._watched_names()}"
         )
 
     def configure(self, values: dict[str, Any]) -> None:
+        watched = watched_interfaces(values["watchdog_interfaces"])
         if hasattr(self, "robot"):
-            return  # the sim's parameters are read-only but for the timeouts, read when used
+            self.watched = watched  # the other live parameters (timeouts, rates) are read when used
+            return
         self.robot = load_robot(values)
         dynamics = RigidBodyDynamics(self.robot, values["substeps"])
         frame = values["end_effector_frame"] or self.robot.default_end_effector
@@ -194,19 +224,26 @@ class RobotSimNode(ConfiguredNode):
             inverse_kinematics=inverse_kinematics,
             drives=drives,
         )
+        self.watched = watched
+
+    def _watched_names(self) -> str:
+        return ", ".join(interface.value for interface in Interface if interface in self.watched) or "no interface"
 
     # Commands -------------------------------------------------------------------------
     def _refuse(self, interface: Interface, reason: str) -> None:
         self.last_rejection = f"{interface.value}: {reason}"
-        self.get_logger().warning(f"{interface.value} command refused: {reason}", throttle_duration_sec=1.0)
+        line = self.refusal_log.line(self.last_rejection)
+        if line is not None:
+            self.get_logger().warning(f"command refused: {line}")
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
+        before = self.sim.interface, self.sim.holding
         try:
             setter(values)
         except CommandRejected as error:
             self._refuse(interface, str(error))
             return
-        self.accepted()
+        self.accepted(*before)
 
     def on_pose_command(self, message: PoseStamped) -> None:
         try:
@@ -217,29 +254,48 @@ class RobotSimNode(ConfiguredNode):
             self.sim.counters[Interface.POSE].rejected += 1
             self._refuse(Interface.POSE, str(error))
             return
+        before = self.sim.interface, self.sim.holding
         try:
             self.sim.set_pose_command(target)
         except CommandRejected as error:
             self._refuse(Interface.POSE, str(error))
             return
-        self.accepted()
+        self.accepted(*before)
 
-    def accepted(self) -> None:
+    def accepted(self, interface_before: Interface, holding_before: bool) -> None:
+        """A command was taken: log the transitions it made; in lockstep, step."""
         self.last_command_wall = time.monotonic()
+        interface = self.sim.interface
+        if holding_before:
+            self.get_logger().info(f"watchdog cleared by a {interface.value} command")
+        if interface is not interface_before:
+            self.get_logger().info(f"interface: {interface_before.value} -> {interface.value}")
         if self.lockstep:
-            self.sim.step()
+            self.step()
             self.publish_state()
 
     # Time -------------------------------------------------------------------------------
     def realtime_step(self) -> None:
-        stale = time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]
-        if stale and not self.sim.holding and self.sim.counters.accepted:
-            self.get_logger().warning(
-                f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
-            )
-            self.sim.expire()
-        self.sim.step()
+        if self.sim.interface in self.watched and not self.sim.holding and self.sim.counters.accepted:
+            quiet = time.monotonic() - self.last_command_wall
+            if quiet > self.parameter_values["command_timeout"]:
+                self.get_logger().warning(
+                    f"no {self.sim.interface.value} command for {quiet:.3f} s (command_timeout "
+                    f"{self.parameter_values['command_timeout']} s): the watchdog stops the robot"
+                )
+                self.sim.expire()
+        self.step()
         self.publish_state()
+
+    def step(self) -> None:
+        """One step of the sim, logged at debug."""
+        self.sim.step()
+        logger = self.get_logger()
+        if logger.is_enabled_for(LoggingSeverity.DEBUG):
+            logger.debug(
+                f"t = {self.sim.time:.6f} s, {self.sim.interface.value}{' (holding)' if self.sim.holding else ''}: "
+                f"q = {np.array2string(self.sim.q, precision=6)}"
+            )
 
     def resend_if_idle(self) -> None:
         if time.monotonic() - self.last_publish_wall >= self.parameter_values["lockstep_resend_period"]:

@@ -1,6 +1,7 @@
 """robot_sim's watchdog in real time, in-process: a command stream that stops trips it within
 command_timeout plus a few steps, the robot stops within one step and holds, /diagnostics
-says so, and the next valid command clears it; on every command interface."""
+says so, and the next valid command clears it; on every command interface it watches
+(velocity and effort by default; position and pose when `watchdog_interfaces` names them)."""
 
 from __future__ import annotations
 
@@ -65,6 +66,8 @@ class Case:
     #: Zero-order hold of the last command keeps the robot moving until the trip (velocity,
     #: effort); a position target is reached and held before it.
     moves_until_trip: bool
+    #: The sim's watchdog_interfaces; None: its default (velocity and effort).
+    watchdog_interfaces: list[str] | None = None
 
 
 CASES = [
@@ -84,6 +87,7 @@ CASES = [
         "two_link_planar",
         lambda t, q0, q: _array(q0 + np.array([1.0, -1.0]) * t),
         False,
+        ["position"],
     ),
     # Gravity torque at the measured q plus a push: the arm accelerates while the stream lasts.
     Case(
@@ -101,13 +105,17 @@ CASES = [
         "kuka_kr5",
         _kr5_pose_along(np.array([0.5, 0.3, -0.3, 0.0, 0.5, 0.0])),
         False,
+        ["velocity", "pose"],
     ),
 ]
 
 
 @pytest.mark.parametrize("case", CASES, ids=[case.interface for case in CASES])
 def test_watchdog_trips_stops_holds_and_clears(graph, case):
-    sim = graph.add(RobotSimNode, mode="realtime", dt=DT, command_timeout=COMMAND_TIMEOUT, robot=case.robot)
+    watchdog = {} if case.watchdog_interfaces is None else {"watchdog_interfaces": case.watchdog_interfaces}
+    sim = graph.add(
+        RobotSimNode, mode="realtime", dt=DT, command_timeout=COMMAND_TIMEOUT, robot=case.robot, **watchdog
+    )
     trips: list[tuple[float, int, np.ndarray]] = []  # (monotonic, ROS clock ns, q) at each trip
     expire = sim.sim.expire
 

@@ -13,10 +13,17 @@ through per-joint cascaded controllers that compute torques for the same dynamic
 
 Limits: positions stay within [lower, upper], velocities within the velocity limits and
 torques within the effort limits; every clamped command is counted.
+
+The watchdog: velocity and effort commands are rates and torques held by zero-order hold, so
+a stream that goes quiet must stop the robot (`expire`); position and pose commands are
+setpoints, reached and held with no timeout, as ros2_control's forward position controller
+does. `STREAMED_INTERFACES` are the ones watched by default; `watched_interfaces` reads a
+user's choice.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING
@@ -42,6 +49,19 @@ class Interface(StrEnum):
     POSITION = "position"
     POSE = "pose"
     EFFORT = "effort"
+
+
+#: The interfaces whose commands are rates or torques, watched by default.
+STREAMED_INTERFACES = frozenset({Interface.VELOCITY, Interface.EFFORT})
+
+
+def watched_interfaces(names: Iterable[str]) -> frozenset[Interface]:
+    """The interfaces named (any of velocity, position, pose, effort), or ValueError with the reason."""
+    names = list(names)
+    unknown = [name for name in names if name not in {interface.value for interface in Interface}]
+    if unknown:
+        raise ValueError(f"unknown interfaces {unknown}: each must be one of {', '.join(Interface)}")
+    return frozenset(Interface(name) for name in names)
 
 
 @dataclass
@@ -257,7 +277,8 @@ class SimulatedRobot:
         return positions
 
     def expire(self) -> None:
-        """The watchdog: the active stream went stale. The robot stops at once (as a drive's
+        """The watchdog: the active stream went stale (the caller decides which interfaces it
+        watches, see `STREAMED_INTERFACES`). The robot stops at once (as a drive's
         brake ramp would, in one step) and holds: velocity goes to zero, position and pose
         hold where the robot is, effort holds the pose with gravity compensation."""
         self.holding = True
