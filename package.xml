@@ -21,12 +21,19 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <!-- robot_sim's /tf and /tf_static -->
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>pinocchio</exec_depend>
+  <!-- the damped pseudoinverse's LLT: pinocchio's bindings, imported directly -->
+  <exec_depend>eigenpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- the drives' gain files, config/drives/*.yaml -->
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2); no rosdep key -->
+  <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2), with the tornado and
+       umsgpack (u-msgpack-python) its server imports; no rosdep key -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

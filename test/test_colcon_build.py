@@ -2,7 +2,7 @@
 
 One colcon build (module-scoped) into a temporary workspace `ws/{src,build,install,log}` is
 shared by the tests:
-- colcon exits 0;
+- colcon exits 0, and `source install/setup.bash` puts the package on AMENT_PREFIX_PATH;
 - every console script setup.py declares is where `ros2 run` looks for it,
   `<get_package_prefix('kinematic_control')>/lib/kinematic_control/<name>`, and executable;
   the package's share files and ament index marker are installed;
@@ -160,6 +160,24 @@ def test_colcon_build_succeeds(workspace: Workspace) -> None:
         f"{workspace.build.stdout}"
     )
     assert (workspace.prefix / "share" / PACKAGE / "package.xml").is_file()
+
+
+def test_sourcing_install_setup_bash_puts_the_package_on_the_ament_prefix_path(workspace: Workspace) -> None:
+    """`source install/setup.bash`, as every ROS tutorial says (written by colcon-bash)."""
+    workspace.require_built()
+    setup_bash = workspace.root / "install" / "setup.bash"
+    assert setup_bash.is_file(), f"colcon wrote no {setup_bash} (colcon-bash missing from requirements-test.txt?)"
+    unset = ("AMENT_PREFIX_PATH", "COLCON_PREFIX_PATH")  # a fresh shell's: the install alone
+    environment = {key: value for key, value in os.environ.items() if key not in unset}
+    sourced = subprocess.run(
+        ["bash", "-c", f"source {setup_bash} && echo \"$AMENT_PREFIX_PATH\""],
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert sourced.returncode == 0, sourced.stderr
+    assert str(workspace.prefix) in sourced.stdout.strip().split(os.pathsep), sourced.stdout
 
 
 def test_every_executable_is_found_like_ros2_run(workspace: Workspace, monkeypatch: pytest.MonkeyPatch) -> None:
