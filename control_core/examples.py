@@ -15,6 +15,7 @@ import numpy as np
 from control_core.closed_loop import ClosedLoopRun, run_closed_loop
 from control_core.control.configuration import make_control_function, make_task
 from control_core.control.control_law import KinematicControlLaw
+from control_core.metrics import settling_time
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.trajectories import Circle, Trajectory, offset_pose
 from control_core.simulation.simulator import SimulatedRobot
@@ -105,6 +106,4 @@ def run_in_core(example: Example, enforce_limits: bool = False) -> ClosedLoopRun
 
 def settle_time(run: ClosedLoopRun, tolerance: float = 1e-3) -> float | None:
     """The first t from which every |r_i| stays below tolerance, or None if it never does."""
-    from graph_tools.plots.plot_run import settling_time  # not at import: plot_run brings matplotlib
-
     return settling_time(run.time, run.task_values, tolerance)

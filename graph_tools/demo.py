@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from control_core.examples import EXAMPLES
+from control_core.metrics import TOLERANCE
 from graph_tools.isolation import isolate_ros
-from graph_tools.plots.plot_run import TOLERANCE, figure_paths
+from graph_tools.plots.figures import figure_paths
 from graph_tools.processes import Process, ros_args, stop
 
 PRINT_PERIOD = 0.25  # seconds of run time between two printed lines

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 from test_bag_and_plot import recorded_run  # noqa: F401 (the module fixture)
 
+from control_core import metrics
 from graph_tools.plots import plot_run as plot_run_module
 from graph_tools.plots.plot_run import figure_paths, plot_run
 
@@ -121,3 +124,23 @@ def test_a_bag_of_other_topics_is_a_one_line_error(tmp_path, capsys):
     assert captured.err.startswith("plot_run: error: ") and captured.err.count("\n") == 1
     assert "no task_error" in captured.err
     assert not (tmp_path / "x.png").exists()
+
+
+def test_the_metrics_and_the_bag_reader_load_without_matplotlib():
+    """The run metrics live in the ground and the bag reader beside the figures: the core's
+    examples and bag_view import neither matplotlib nor the figures."""
+    probe = (
+        "import sys, control_core.examples, control_core.metrics\n"
+        "import graph_tools.plots.run_data, graph_tools.views.bag_view\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('matplotlib', 'graph_tools.plots.figures'))))"
+    )
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]", f"loaded: {result.stdout}"
+
+
+def test_the_peak_speed_from_differences_of_q_is_the_largest_slope():
+    stamps = np.array([0.0, 0.1, 0.3, 0.4])
+    q = np.array([[0.0, 0.0], [0.1, -0.05], [0.2, -0.65], [0.2, -0.6]])  # slopes 1, 0.5 / -0.5, -3, 0 / 0.5
+    assert math.isclose(metrics.peak_difference_speed(stamps, q), 3.0, rel_tol=1e-12)
+    assert metrics.peak_magnitude(np.array([[1.0, np.nan], [-2.5, 0.0]])) == 2.5

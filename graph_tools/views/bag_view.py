@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from control_core.model.robot_model import RobotModel, RobotModelError
-from graph_tools.plots.plot_run import PlotRunError, Run, read_bag
+from graph_tools.plots.run_data import PlotRunError, Run, read_bag
 from graph_tools.recording.bags import BagReadError
 from graph_tools.views import meshcat_server
 from graph_tools.views.scene import RecordedRun, RobotScene, SceneRecorder, export_run
