@@ -13,6 +13,14 @@ is a terminal, as `ros2 bag play` has, and else as a log line every `progress_pe
 seconds (`progress_bar`: auto, on, off). At the end the player stops (`finished`; main()
 exits) unless `loop`.
 
+The command line takes `ros2 bag play`'s forms besides `--ros-args -p`:
+
+    bag_play BAG [-r RATE] [-l] [--clock [HZ]] [--topics TOPIC ...] [--start-offset S]
+
+BAG is `bag`, `-r` `rate`, `-l` `loop`, `--topics` `topics`, `--start-offset` `start_offset`;
+`--clock` sets `clock`, and `clock_rate` to HZ when given (ros2 bag's default is 40 Hz, as
+clock_rate's).
+
 For tests the node can be stepped by hand instead (leave the timer out with `autoplay`
 false): `play_until(t_ns)` publishes every message up to bag time t_ns, `publish_next(n)` the
 next n messages, whatever their time. `bag_messages()` reads a bag as (topic, type, bytes, t).
@@ -20,6 +28,7 @@ next n messages, whatever their time. `bag_messages()` reads a bag as (topic, ty
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -35,6 +44,7 @@ from rosbags.interfaces import QosDurability, QosReliability
 from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
 
+from graph_tools.recording.bag_command_line import CommandLineError, with_ros2_bag_forms
 from graph_tools.recording.bag_record import message_class
 from graph_tools.recording.bags import QUEUE_DEPTH, BagReadError, open_bag
 from ros_adapters.messages import time_msg
@@ -300,9 +310,64 @@ class BagPlayer(ConfiguredNode):
         super().destroy_node()
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _not_negative(text: str) -> float:
+    value = _number(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _play_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", nargs="?", help="the bag (its directory)")
+    parser.add_argument("-r", "--rate", type=_positive, help="bag seconds per wall second")
+    parser.add_argument("-l", "--loop", action="store_true", help="play again from the start at the end")
+    parser.add_argument("--clock", type=_positive, nargs="?", const=0.0, metavar="HZ", help="publish /clock")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to play")
+    parser.add_argument("--start-offset", type=_not_negative, metavar="S", help="bag seconds to skip")
+
+
+def _play_parameters(options: argparse.Namespace) -> dict[str, Any]:
+    given = {
+        "bag": options.bag,
+        "rate": options.rate,
+        "loop": True if options.loop else None,
+        "topics": options.topics,
+        "start_offset": options.start_offset,
+    }
+    parameters = {name: value for name, value in given.items() if value is not None}
+    if options.clock is not None:  # --clock alone: const 0.0, clock_rate keeps its default
+        parameters["clock"] = True
+        if options.clock > 0.0:
+            parameters["clock_rate"] = options.clock
+    return parameters
+
+
 def main(args: list[str] | None = None) -> int:
-    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
-    return run_node(BagPlayer, args)
+    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2.
+
+    args: the command line with the program first (rclpy.init's form); default sys.argv.
+    """
+    argv = sys.argv if args is None else args
+    try:
+        argv = with_ros2_bag_forms(argv, "bag_play", _play_options, _play_parameters)
+    except CommandLineError as error:
+        print(f"bag_play: error: {error}", file=sys.stderr)
+        return 2
+    return run_node(BagPlayer, argv)
 
 
 if __name__ == "__main__":

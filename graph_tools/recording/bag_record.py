@@ -20,10 +20,18 @@ metadata.yaml and no mcap summary or footer: rosbags cannot open it as it is. Re
     bag_repair <broken bag> <new bag>
 
 which reads every complete record of the .mcap (or the .db3) and writes a clean bag.
+
+The command line takes `ros2 bag record`'s forms besides `--ros-args -p`:
+
+    bag_record [-o DIR] [-s mcap|sqlite3] [-a | --all-topics | TOPIC ... | --topics TOPIC ...]
+
+`-o` is `output`, `-s` `storage`, the topics `topics`, and `-a` (`all_topics`) records every
+topic that appears, hidden ones (a name part starting with '_') left out, as ros2 bag does.
 """
 
 from __future__ import annotations
 
+import argparse
 import datetime
 import importlib
 import sys
@@ -34,9 +42,11 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
+from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Writer, WriterError
 
+from graph_tools.recording.bag_command_line import CommandLineError, with_ros2_bag_forms
 from graph_tools.recording.bags import QUEUE_DEPTH, STORAGE_PLUGINS, jazzy_typestore
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, run_node
 
@@ -78,6 +88,12 @@ PARAMETERS = (
         "Wall seconds between writes of the pending messages to the disk (what a kill -9 can lose at most).",
         minimum=0.01,
         maximum=3600.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "all_topics",
+        False,
+        "Record every topic that appears, hidden ones left out (ros2 bag record -a); topics is then ignored.",
         read_only=True,
     ),
 )
@@ -133,7 +149,8 @@ class BagRecorder(ConfiguredNode):
         super().__init__("bag_record", PARAMETERS, **kwargs)
         values = self.parameter_values
         self.typestore = jazzy_typestore()
-        self.wanted = {self.resolve_topic_name(topic) for topic in values["topics"]}
+        self.all_topics = values["all_topics"]
+        self.wanted = set() if self.all_topics else {self.resolve_topic_name(topic) for topic in values["topics"]}
         self.connections: dict[str, Connection] = {}
         self.subscribed: dict[str, Subscription] = {}
         self.counts: dict[str, int] = {}
@@ -148,7 +165,8 @@ class BagRecorder(ConfiguredNode):
         self.create_timer(values["discovery_period"], self.discover, clock=rclpy.clock.Clock())
         self.create_timer(values["flush_period"], self.flush, clock=rclpy.clock.Clock())
         self.diagnostics = Diagnostics(self, self.report)
-        self.get_logger().info(f"recording {sorted(self.wanted)} into {self.path} ({values['storage']})")
+        what = "every topic" if self.all_topics else sorted(self.wanted)
+        self.get_logger().info(f"recording {what} into {self.path} ({values['storage']})")
         self.discover()
 
     def configure(self, values: dict[str, Any]) -> None:
@@ -157,7 +175,7 @@ class BagRecorder(ConfiguredNode):
         output = values["output"]
         if output and Path(output).exists():
             raise ValueError(f"output {output} exists already; give a new bag directory")
-        if not values["topics"]:
+        if not values["topics"] and not values["all_topics"]:
             raise ValueError("topics is empty: nothing to record")
 
     def discover(self) -> None:
@@ -165,12 +183,18 @@ class BagRecorder(ConfiguredNode):
         if self.writer is None:
             return
         for topic, types in self.get_topic_names_and_types():
-            if topic not in self.wanted or topic in self.connections:
+            if topic in self.connections or not self.records(topic):
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue  # only subscribers so far; the publisher's type is what counts
             self.subscribe(topic, types, publishers)
+
+    def records(self, topic: str) -> bool:
+        """Whether `topic` (a resolved name) is one to record."""
+        if self.all_topics:
+            return not topic_or_service_is_hidden(topic)
+        return topic in self.wanted
 
     def subscribe(self, topic: str, types: list[str], publishers: list[TopicEndpointInfo]) -> None:
         type_name = types[0]
@@ -253,12 +277,46 @@ class BagRecorder(ConfiguredNode):
             values["not_recorded"] = ", ".join(f"{t} ({why})" for t, why in sorted(self.skipped.items()))
         if self.writer is None:
             return WARN, "closed", values
+        if self.all_topics:
+            return OK, f"recording {len(self.connections)} topics (all)", values
         return OK, f"recording {len(self.connections)} of {len(self.wanted)} topics", values
 
 
+def _record_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--output", help="directory of the new bag")
+    parser.add_argument("-s", "--storage", choices=("mcap", "sqlite3"), help="storage plugin")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("-a", "--all", "--all-topics", dest="all_topics", action="store_true", help="every topic")
+    which.add_argument("topics_positional", nargs="*", default=[], metavar="TOPIC", help="topics to record")
+    which.add_argument("--topics", nargs="+", default=[], metavar="TOPIC", help="topics to record")
+
+
+def _record_parameters(options: argparse.Namespace) -> dict[str, Any]:
+    parameters: dict[str, Any] = {}
+    if options.output is not None:
+        parameters["output"] = options.output
+    if options.storage is not None:
+        parameters["storage"] = options.storage
+    topics = options.topics_positional or options.topics
+    if topics:
+        parameters["topics"] = topics
+    if options.all_topics:
+        parameters["all_topics"] = True
+    return parameters
+
+
 def main(args: list[str] | None = None) -> int:
-    """Record until SIGINT/SIGTERM; destroying the node closes the bag."""
-    return run_node(BagRecorder, args)
+    """Record until SIGINT/SIGTERM; destroying the node closes the bag.
+
+    args: the command line with the program first (rclpy.init's form); default sys.argv.
+    """
+    argv = sys.argv if args is None else args
+    try:
+        argv = with_ros2_bag_forms(argv, "bag_record", _record_options, _record_parameters)
+    except CommandLineError as error:
+        print(f"bag_record: error: {error}", file=sys.stderr)
+        return 2
+    return run_node(BagRecorder, argv)
 
 
 if __name__ == "__main__":
