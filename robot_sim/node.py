@@ -172,6 +172,8 @@ class RobotSimNode(ConfiguredNode):
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
         self.refusal_log = RefusalLog()
+        # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
+        self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -290,9 +292,8 @@ class RobotSimNode(ConfiguredNode):
     def step(self) -> None:
         """One step of the sim, logged at debug."""
         self.sim.step()
-        logger = self.get_logger()
-        if logger.is_enabled_for(LoggingSeverity.DEBUG):
-            logger.debug(
+        if self.debug_steps:
+            self.get_logger().debug(
                 f"t = {self.sim.time:.6f} s, {self.sim.interface.value}{' (holding)' if self.sim.holding else ''}: "
                 f"q = {np.array2string(self.sim.q, precision=6)}"
             )

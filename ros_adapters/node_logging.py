@@ -3,13 +3,14 @@ input once per reason.
 
 Each refused input is counted in /diagnostics; the log is for the reader of a terminal, so
 it says each new reason once (a warning) and a reason that keeps coming back at most every
-`repeat_period` seconds, with how many times it came since.
+`repeat_period` seconds, with how many times it came since; a flood of distinct reasons
+(a fuzzer's) gives at most `burst` lines a second.
 """
 
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from typing import Any
 
 from rclpy.node import Node
@@ -48,11 +49,14 @@ class RefusalLog:
         repeat_period: the least wall time between two lines for the same reason [s].
         remembered: how many distinct reasons are remembered (the oldest are forgotten, so
             a flood of distinct reasons cannot grow memory).
+        burst: at most this many lines in any second; a new reason beyond it is not
+            remembered, so it is logged when it comes again.
     """
 
-    def __init__(self, repeat_period: float = 10.0, remembered: int = 64) -> None:
+    def __init__(self, repeat_period: float = 10.0, remembered: int = 64, burst: int = 10) -> None:
         self.repeat_period = repeat_period
         self.remembered = remembered
+        self._recent: deque[float] = deque(maxlen=burst)  # wall times of the last lines
         # reason -> (wall time of its last line, times refused since that line)
         self._reasons: OrderedDict[str, tuple[float, int]] = OrderedDict()
 
@@ -61,14 +65,28 @@ class RefusalLog:
         now = time.monotonic() if now is None else now
         seen = self._reasons.get(reason)
         if seen is None:
+            if not self._room(now):
+                return None
             self._reasons[reason] = (now, 0)
             if len(self._reasons) > self.remembered:
                 self._reasons.popitem(last=False)
             return reason
         logged_at, since = seen
         self._reasons.move_to_end(reason)
-        if now - logged_at >= self.repeat_period:
+        if now - logged_at >= self.repeat_period and self._room(now):
             self._reasons[reason] = (now, 0)
             return f"{reason} (again, {since + 1} times in {now - logged_at:.0f} s)"
         self._reasons[reason] = (logged_at, since + 1)
         return None
+
+    def __len__(self) -> int:
+        """How many distinct reasons are remembered."""
+        return len(self._reasons)
+
+    def _room(self, now: float) -> bool:
+        """Whether one more line fits in the last second's burst; if so, it is counted."""
+        recent = self._recent
+        if len(recent) == recent.maxlen and now - recent[0] < 1.0:
+            return False
+        recent.append(now)
+        return True

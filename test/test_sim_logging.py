@@ -14,6 +14,8 @@ from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from ros_adapters.node_logging import RefusalLog
+
 pytestmark = pytest.mark.process
 
 BAD_REPEATS = 5
@@ -72,3 +74,16 @@ def test_robot_sim_logs_its_transitions_once_and_its_steps_at_debug(graph, tmp_p
     assert len(ours("INFO", "watchdog cleared by a position command")) == 1
     assert len(ours("INFO", "parameter command_timeout: 0.1 -> 0.2")) == 1
     print(f"{len(steps)} debug step lines, 1 refusal line for {BAD_REPEATS} refusals")
+
+
+def test_a_refusal_reason_is_logged_once_then_every_repeat_period_and_floods_are_capped():
+    log = RefusalLog(repeat_period=10.0, remembered=3, burst=4)
+    assert log.line("a", now=0.0) == "a"
+    assert [log.line("a", now=t) for t in (0.1, 5.0, 9.9)] == [None, None, None]
+    assert log.line("a", now=10.0) == "a (again, 4 times in 10 s)"
+    assert log.line("b", now=11.0) == "b" and log.line("b", now=11.5) is None
+    # A flood of distinct reasons: at most `burst` lines in a second, and only 3 remembered.
+    lines = [log.line(f"flood {i}", now=20.0 + i * 0.01) for i in range(100)]
+    assert sum(line is not None for line in lines) == 4
+    assert len(log) == 3
+    assert log.line("flood 99", now=30.0) == "flood 99"  # not remembered when dropped: logged when it comes again
