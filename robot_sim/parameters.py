@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from control_core.simulation.simulator import STREAMED_INTERFACES, Interface
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
 from ros_adapters.schema import NodeSchema, Topic
 
@@ -15,7 +16,8 @@ PARAMETERS = (
     ParameterSpec(
         "command_timeout",
         0.1,
-        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
+        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode; "
+        "the interfaces in watchdog_interfaces).",
         minimum=1e-3,
         maximum=3600.0,
     ),
@@ -75,6 +77,13 @@ PARAMETERS = (
         "Lockstep: wall seconds between repeats of the state while no command comes.",
         minimum=0.01,
         maximum=60.0,
+    ),
+    ParameterSpec(
+        "watchdog_interfaces",
+        [interface.value for interface in Interface if interface in STREAMED_INTERFACES],
+        "The interfaces whose command stream the watchdog stops after command_timeout, any of velocity, "
+        "position, pose, effort. Velocity and effort commands are rates and torques; position and pose "
+        "commands are setpoints, held with no timeout as ros2_control's forward position controller does.",
     ),
 )
 

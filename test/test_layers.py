@@ -23,10 +23,6 @@ ROOT = Path(__file__).resolve().parents[1]
 GROUND, ADAPTERS, TOOLS = "control_core", "ros_adapters", "graph_tools"
 OUTSIDE_THE_RULES = {"test", "benchmarks", "interfaces", "config", "resource", "build", "install", "log"}
 MESSAGE_SUFFIXES = ("_msgs", "_interfaces")
-#: Known breaks another branch removes: examples.py (run_in_core, settle_time) moves to graph_tools
-#: with helper core-step's work, and plot_run's run metrics leave the plotting module with
-#: sim-setpoints' split. Delete an entry when its import is gone.
-EXPECTED_TO_MOVE = {("control_core/examples.py", "graph_tools.plots.plot_run")}
 
 
 @dataclass(frozen=True)
@@ -103,7 +99,7 @@ def violations(root: Path) -> list[Violation]:
 
 def test_every_module_imports_only_downward():
     assert our_packages(ROOT) >= {GROUND, ADAPTERS, TOOLS, "robot_sim", "kinematic_controller", "task_publishers"}
-    found = [v for v in violations(ROOT) if (v.module, v.imported) not in EXPECTED_TO_MOVE]
+    found = violations(ROOT)
     assert not found, "import rules broken:\n" + "\n".join(map(str, found))
 
 

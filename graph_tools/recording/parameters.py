@@ -47,6 +47,12 @@ BAG_RECORD_PARAMETERS = (
         maximum=3600.0,
         read_only=True,
     ),
+    ParameterSpec(
+        "all_topics",
+        False,
+        "Record every topic that appears, hidden ones left out (ros2 bag record -a); topics is then ignored.",
+        read_only=True,
+    ),
 )
 
 BAG_PLAY_PARAMETERS = (
@@ -102,6 +108,7 @@ BAG_RECORD = NodeSchema(
         ),
     ),
     publishes=(Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Messages recorded per topic, 1 Hz."),),
+    usage="[-h] [-o DIR] [-s mcap|sqlite3] [-a | TOPIC ... | --topics TOPIC ...] [--ros-args [-p NAME:=VALUE ...]]",
 )
 BAG_PLAY = NodeSchema(
     "bag_play",
@@ -116,4 +123,6 @@ BAG_PLAY = NodeSchema(
         ),
         Topic("/clock", "rosgraph_msgs/msg/Clock", "With clock: the bag's time, at clock_rate."),
     ),
+    usage="[-h] [BAG] [-r RATE] [-l] [--clock [HZ]] [--topics T ...] [--start-offset S] "
+    "[--ros-args [-p NAME:=VALUE ...]]",
 )
