@@ -13,6 +13,14 @@ is a terminal, as `ros2 bag play` has, and else as a log line every `progress_pe
 seconds (`progress_bar`: auto, on, off). At the end the player stops (`finished`; main()
 exits) unless `loop`.
 
+The command line takes `ros2 bag play`'s forms besides `--ros-args -p`:
+
+    bag_play BAG [-r RATE] [-l] [--clock [HZ]] [--topics TOPIC ...] [--start-offset S]
+
+BAG is `bag`, `-r` `rate`, `-l` `loop`, `--topics` `topics`, `--start-offset` `start_offset`;
+`--clock` sets `clock`, and `clock_rate` to HZ when given (ros2 bag's default is 40 Hz, as
+clock_rate's).
+
 For tests the node can be stepped by hand instead (leave the timer out with `autoplay`
 false): `play_until(t_ns)` publishes every message up to bag time t_ns, `publish_next(n)` the
 next n messages, whatever their time. `bag_messages()` reads a bag as (topic, type, bytes, t).
@@ -20,6 +28,7 @@ next n messages, whatever their time. `bag_messages()` reads a bag as (topic, ty
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -28,58 +37,20 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import QosDurability, QosReliability
 from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
 
+from graph_tools.recording.bag_command_line import CommandLineError, with_ros2_bag_forms
 from graph_tools.recording.bag_record import message_class
 from graph_tools.recording.bags import QUEUE_DEPTH, BagReadError, open_bag
+from graph_tools.recording.parameters import BAG_PLAY, BAG_PLAY_PARAMETERS
 from ros_adapters.messages import time_msg
-from ros_adapters.node_support import ConfiguredNode, ParameterSpec, run_node
+from ros_adapters.node_support import ConfiguredNode, run_node
 
 CLOCK_TOPIC = "/clock"
-
-PARAMETERS = (
-    ParameterSpec("bag", "", "Path of the bag (its directory).", read_only=True),
-    ParameterSpec("rate", 1.0, "Bag seconds per wall second.", minimum=1e-6, maximum=1e6, read_only=True),
-    ParameterSpec("loop", False, "Play again from the start at the end.", read_only=True),
-    ParameterSpec(
-        "topics",
-        [],
-        "Topics to play (relative names are resolved); empty: all.",
-        read_only=True,
-        empty_type=Parameter.Type.STRING_ARRAY,
-    ),
-    ParameterSpec("start_offset", 0.0, "Bag seconds to skip at the start.", minimum=0.0, read_only=True),
-    ParameterSpec(
-        "clock", False, "Publish /clock with the bag's time (the bag's own /clock is not played).", read_only=True
-    ),
-    ParameterSpec(
-        "clock_rate",
-        40.0,
-        "With clock: /clock messages per wall second between messages.",
-        minimum=0.1,
-        maximum=10000.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "tick_period", 0.002, "Wall seconds between looks for due messages.", minimum=1e-4, maximum=1.0, read_only=True
-    ),
-    ParameterSpec(
-        "progress_period", 5.0, "Wall seconds between progress lines in the log.", minimum=0.01, read_only=True
-    ),
-    ParameterSpec(
-        "progress_bar",
-        "auto",
-        "A progress bar on stderr: auto (when stderr is a terminal; else log lines), on, off (log lines).",
-        choices=("auto", "on", "off"),
-        read_only=True,
-    ),
-    ParameterSpec("autoplay", True, "Play on a timer; false: only play_until / publish_next do.", read_only=True),
-)
 
 
 @dataclass(frozen=True)
@@ -122,7 +93,7 @@ class BagPlayer(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.iterator: Iterator[BagMessage] | None = None
         self.bar: tqdm | None = None
-        super().__init__("bag_play", PARAMETERS, **kwargs)
+        super().__init__("bag_play", BAG_PLAY_PARAMETERS, **kwargs)
         values = self.parameter_values
         self.path = Path(values["bag"])
         with open_bag(self.path) as reader:
@@ -300,9 +271,64 @@ class BagPlayer(ConfiguredNode):
         super().destroy_node()
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _not_negative(text: str) -> float:
+    value = _number(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _play_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", nargs="?", help="the bag (its directory)")
+    parser.add_argument("-r", "--rate", type=_positive, help="bag seconds per wall second")
+    parser.add_argument("-l", "--loop", action="store_true", help="play again from the start at the end")
+    parser.add_argument("--clock", type=_positive, nargs="?", const=0.0, metavar="HZ", help="publish /clock")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to play")
+    parser.add_argument("--start-offset", type=_not_negative, metavar="S", help="bag seconds to skip")
+
+
+def _play_parameters(options: argparse.Namespace) -> dict[str, Any]:
+    given = {
+        "bag": options.bag,
+        "rate": options.rate,
+        "loop": True if options.loop else None,
+        "topics": options.topics,
+        "start_offset": options.start_offset,
+    }
+    parameters = {name: value for name, value in given.items() if value is not None}
+    if options.clock is not None:  # --clock alone: const 0.0, clock_rate keeps its default
+        parameters["clock"] = True
+        if options.clock > 0.0:
+            parameters["clock_rate"] = options.clock
+    return parameters
+
+
 def main(args: list[str] | None = None) -> int:
-    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
-    return run_node(BagPlayer, args)
+    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2.
+
+    args: the command line with the program first (rclpy.init's form); default sys.argv.
+    """
+    argv = sys.argv if args is None else args
+    try:
+        argv = with_ros2_bag_forms(argv, "bag_play", _play_options, _play_parameters)
+    except CommandLineError as error:
+        print(f"bag_play: error: {error}", file=sys.stderr)
+        return 2
+    return run_node(BagPlayer, argv, BAG_PLAY)
 
 
 if __name__ == "__main__":
