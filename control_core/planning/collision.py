@@ -143,7 +143,7 @@ def _sweep_radii(model: pin.Model, geometry_model: pin.GeometryModel, robot_ids:
         joint = geometry.parentJoint
         while joint > 0:
             index = model.joints[joint].idx_q
-            if "P" in model.joints[joint].shortname().removeprefix("JointModel")[:1]:
+            if model.joints[joint].shortname().startswith("JointModelP"):  # PX, PY, PZ, PrismaticUnaligned
                 radii[index] = 1.0
                 reach += max(abs(model.lowerPositionLimit[index]), abs(model.upperPositionLimit[index]))
             else:
