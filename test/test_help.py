@@ -42,6 +42,7 @@ TOOLS = {
     "plot_run": ("bag", "PNG"),
     "bag_repair": ("bag", "new", "output"),
     "bag_view": ("bag", "HTML"),
+    "cspace_plot": ("world", "PNG"),
 }
 FORBIDDEN = 97
 NO_ROS = f"""
