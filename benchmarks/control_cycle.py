@@ -30,11 +30,11 @@ import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import collector_off, render, statistics_us, target
 from control_core.control.control_functions import LinearControl
 from control_core.control.control_law import KinematicControlLaw, damped_pinv_solve
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Circle
 from control_core.tasks import MidpointTask, RelativePositionTask, StackedTask
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from ros_adapters.messages import reference_message, reference_samples
 
 CYCLES = 20_000
@@ -97,7 +97,7 @@ def example_1_setup() -> tuple[RobotModel, Any, PoseReference]:
     example = EXAMPLES["example1_linear"]
     robot = RobotModel.shipped(example.sim["robot"])
     reference = trajectory_for(example, robot, robot.initial_positions).sample(0.0)
-    return robot, law_for(example, robot), reference
+    return robot, controller_for(example, robot, robot.initial_positions).law, reference
 
 
 def ours(configurations: np.ndarray) -> list[dict[str, Any]]:

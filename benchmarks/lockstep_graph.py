@@ -53,8 +53,8 @@ from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
 from benchmarks.report import render, table, target
-from control_core.examples import EXAMPLES, Example
 from control_core.references.trajectories import Circle, rotation_with_z_along
+from graph_tools.examples import EXAMPLES, Example
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped

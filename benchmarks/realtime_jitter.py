@@ -25,7 +25,7 @@ from rclpy.parameter import Parameter
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
 from benchmarks.report import render, statistics_ms
-from control_core.examples import EXAMPLES
+from graph_tools.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.circle import CirclePublisherNode

@@ -63,8 +63,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
 from benchmarks.report import render, statistics_ms, target
 from control_core.control.outputs import limit_velocity
-from control_core.examples import EXAMPLES, law_for
 from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.examples import EXAMPLES, controller_for
 from graph_tools.processes import Process, ros_args, stop
 from ros_adapters.messages import reference_samples
 
@@ -342,7 +342,7 @@ def clock_offset(samples: int = 101) -> int:
 
 def expected_commands(monitor: LoopMonitor, robot: RobotModel, first: int, last: int) -> np.ndarray:
     """The controller's u for the states first..last-1: the same law, reference and velocity limit."""
-    law = law_for(EXAMPLE, robot)
+    law = controller_for(EXAMPLE, robot, robot.initial_positions).law
     reference = reference_samples(monitor.reference)[0][1]
     kinematics = Kinematics(robot)
     expected = np.empty((last - first, robot.nq))

@@ -1,9 +1,10 @@
 """The notes' control cycle run entirely in the core, with no ROS (notes 000):
 
-    for each cycle: q = get_configuration(); u = controller(q, t); set_configuration_speed(u)
+    for each cycle: q = get_configuration(); command = controller(q, t); set_command(command)
 
-The graph of nodes (robot_sim, kinematic_controller, a task publisher) runs the same cycle
-through topics; in lockstep mode it gives the same numbers as this loop.
+The controller is the ControllerStep the kinematic_controller node calls (law, recovery,
+velocity limit, supervisor, output), so the graph of nodes (robot_sim, kinematic_controller,
+a task publisher) in lockstep gives the same numbers as this loop, to the bit.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from control_core.control.control_law import KinematicControlLaw
+from control_core.control.controller_step import ControllerStep
 from control_core.control.failure_detection import RecoveringLaw
+from control_core.control.outputs import VelocityOutput
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
 from control_core.simulation.simulator import SimulatedRobot
@@ -28,35 +31,70 @@ class ClosedLoopRun:
         time: t_k [s], shape (K,).
         positions: q_k, shape (K + 1, n) (the last row is the state after the last cycle).
         task_values: r(q_k, t_k), shape (K, g).
-        commands: u_k, shape (K, n).
+        commands: the interface's command at t_k (u, q_d or tau), shape (K, n).
+        velocity_scales: s_k of the velocity limit (1: it did not bind), shape (K,).
+        supervisor_stops: True where the supervisor replaced u by zero, shape (K,).
+        recovery_states: the failure detection's state per cycle ('' without it), length K.
     """
 
     time: np.ndarray
     positions: np.ndarray
     task_values: np.ndarray
     commands: np.ndarray
+    velocity_scales: np.ndarray
+    supervisor_stops: np.ndarray
+    recovery_states: tuple[str, ...]
+
+
+def as_controller(law: ControllerStep | KinematicControlLaw | RecoveringLaw, dt: float) -> ControllerStep:
+    """A bare law as a step on the velocity interface with no limit and no supervisor (the notes' loop)."""
+    if isinstance(law, ControllerStep):
+        return law
+    if isinstance(law, RecoveringLaw):
+        return ControllerStep(law.law, VelocityOutput(dt), recovery=law)
+    return ControllerStep(law, VelocityOutput(dt))
 
 
 def run_closed_loop(
-    law: KinematicControlLaw | RecoveringLaw,
+    controller: ControllerStep | KinematicControlLaw | RecoveringLaw,
     robot: SimulatedRobot,
     reference: Callable[[float], PoseReference],
     cycles: int,
 ) -> ClosedLoopRun:
-    """Run `cycles` control cycles of `law` on `robot` against `reference(t)` (a RecoveringLaw also gets t)."""
+    """Run `cycles` cycles of `controller` on `robot` against `reference(t)`.
+
+    The command goes to the robot interface the controller's output is for (velocity,
+    position or effort); a bare law runs as `as_controller` makes it.
+    """
+    step = as_controller(controller, robot.dt)
+    send = {
+        "velocity": robot.set_velocity_command,
+        "position": robot.set_position_command,
+        "effort": robot.set_effort_command,
+    }[step.interface]
+    measured_velocity = step.interface == "effort"
     kinematics = Kinematics(robot.robot)
     time, positions, task_values, commands = [], [robot.q.copy()], [], []
+    scales, stops, states = [], [], []
     for _ in range(cycles):
         t = robot.time
         kinematics.update(robot.q)  # get_configuration
-        if isinstance(law, RecoveringLaw):  # its stall detection runs on time
-            step = law.compute(kinematics, reference(t), t)
-        else:
-            step = law.compute(kinematics, reference(t))
-        robot.set_velocity_command(step.command)  # set_configuration_speed
+        result = step.compute(kinematics, reference(t), t, robot.velocity.copy() if measured_velocity else None)
+        send(result.command)  # set_configuration_speed, or the position / effort command
         robot.step()
         time.append(t)
         positions.append(robot.q.copy())
-        task_values.append(step.task_value)
-        commands.append(step.command)
-    return ClosedLoopRun(np.array(time), np.array(positions), np.array(task_values), np.array(commands))
+        task_values.append(result.task_value)
+        commands.append(result.command)
+        scales.append(result.velocity_scale)
+        stops.append(result.verdict is not None and not result.verdict.allowed)
+        states.append(result.recovery_state or "")
+    return ClosedLoopRun(
+        np.array(time),
+        np.array(positions),
+        np.array(task_values),
+        np.array(commands),
+        np.array(scales),
+        np.array(stops),
+        tuple(states),
+    )

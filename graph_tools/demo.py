@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from control_core.examples import EXAMPLES
+from graph_tools.examples import EXAMPLES
 from graph_tools.isolation import isolate_ros
 from graph_tools.plots.plot_run import TOLERANCE, figure_paths
 from graph_tools.processes import Process, ros_args, stop

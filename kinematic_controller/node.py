@@ -10,6 +10,14 @@ With use_sim_time (the sim in lockstep) it answers each state once, with the ref
 sample stamped at the state's own time, waiting for that sample if it has not come yet;
 the graph then computes exactly what the core loop computes. In wall time it uses the
 newest sample not later than the state.
+
+The cycle itself (law, recovery, velocity limit, supervisor, output) is the core's
+ControllerStep, built by `build_controller` from the parameters; this node converts
+messages, picks the reference sample, calls the step and publishes. A state the step cannot
+take is refused input; any other exception in a cycle is a bug: logged with its traceback,
+counted as `internal_errors` in /diagnostics (ERROR while the last cycle failed), and the
+robot is sent the step's stop command for that cycle (Output.stop: zero velocity, the
+measured q held, or the braking gravity-holding torque).
 """
 
 from __future__ import annotations
@@ -19,19 +27,22 @@ from typing import Any
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from rclpy.logging import LoggingSeverity
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from control_core.control.assembly import build_law, build_output, build_recovery, build_supervisor, task_settings
+from control_core.control.assembly import build_controller, task_settings
 from control_core.control.configuration import (
     CONTROL_FUNCTIONS,
     TASK_TYPES,
     TASKS,
 )
 from control_core.control.control_law import DEFAULT_DAMPING, KinematicControlLaw
-from control_core.control.outputs import limit_velocity
+from control_core.control.controller_step import ControllerStep, CycleResult, InvalidState
+from control_core.control.failure_detection import RecoveringLaw
+from control_core.control.supervision import Supervisor
 from control_core.model.manipulability import frame_manipulability
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
@@ -47,11 +58,13 @@ from ros_adapters.messages import (
     time_ns,
 )
 from ros_adapters.node_support import (
+    ERROR,
     OK,
     ROBOT_PARAMETERS,
     WARN,
     ConfiguredNode,
     Diagnostics,
+    InternalErrors,
     ParameterSpec,
     load_robot,
     run_node,
@@ -178,25 +191,26 @@ TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_ref
 
 class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
-        self.law: KinematicControlLaw | None = None
+        self.controller: ControllerStep | None = None
         self.start_positions: np.ndarray | None = None
         super().__init__("kinematic_controller", PARAMETERS, **kwargs)
         self.exact_sync = bool(self.get_parameter("use_sim_time").value)
+        self.output_interface = self.parameter_values["output_interface"]
         self.joint_order = JointOrder(self.robot.joint_names)
         self.kinematics = Kinematics(self.robot)
         self.references = ReferenceBuffer()
         self.constant_target: PoseReference | None = None
         self.source: str | None = None
         self.pending_state: tuple[int, np.ndarray, np.ndarray | None] | None = None
-        self.velocity_scale = 1.0
-        self.supervision_reason = ""
+        self.last_cycle: CycleResult | None = None
+        self.phase = "waiting"  # waiting -> tracking <-> converged, logged on change
         self.last_manipulability: float | None = None
         self.last_answered_ns: int | None = None
-        self.last_task_value: np.ndarray | None = None
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
         self.last_rejection = ""
-        self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output.interface}_commands", 10)
+        self.internal_errors = InternalErrors(self)
+        self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output_interface}_commands", 10)
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
         # In wall time only the newest state matters (a backlog would be answered late);
         # in lockstep every state is one step and is answered once.
@@ -209,7 +223,7 @@ class KinematicControllerNode(ConfiguredNode):
             1.0 / self.parameter_values["manipulability_rate"], self.publish_manipulability, clock=rclpy.clock.Clock()
         )
         self.diagnostics = Diagnostics(self, self.report)
-        self.get_logger().info(f"{self.law!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+        self.get_logger().info(f"{self.controller!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
 
     def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
         """<name>.* for each task of the stack; F's parameters default to the global ones."""
@@ -236,19 +250,39 @@ class KinematicControllerNode(ConfiguredNode):
         return specs
 
     def configure(self, values: dict[str, Any]) -> None:
-        if not hasattr(self, "robot"):
-            self.robot = load_robot(values)
-        self.base_frame = self.robot.base_frame
-        self.stack_settings = task_settings(values)
-        self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
-        self.build_law(values)
-        self.supervisor = build_supervisor(self.robot, values, self.end_effector_frame)
-        self.output = build_output(self.robot, values, getattr(self, "output", None))
+        """Build the whole configuration in locals; swap it in only when every part is accepted."""
+        robot = self.robot if hasattr(self, "robot") else load_robot(values)
+        stack = task_settings(values)
+        end_effector_frame = values["end_effector_frame"] or robot.default_end_effector
+        try:
+            robot.frame_id(end_effector_frame)  # the manipulability timer reads it, with or without a stack
+        except ValueError as error:
+            raise ValueError(f"end_effector_frame: {error}") from error
+        controller = build_controller(robot, values, self.start_positions, self.controller)
+        # Accepted: nothing below can fail.
+        self.robot, self.base_frame = robot, robot.base_frame
+        self.stack_settings, self.end_effector_frame, self.controller = stack, end_effector_frame, controller
 
-    def build_law(self, values: dict[str, Any]) -> None:
-        """The law and its recovery; no law yet while a task waits for the first state's q."""
-        self.law = build_law(self.robot, values, self.stack_settings, self.end_effector_frame, self.start_positions)
-        self.recovery = build_recovery(values, self.law)
+    # What the node reports of its step (read by monitors and tests) -----------------------
+    @property
+    def law(self) -> KinematicControlLaw | None:
+        return None if self.controller is None else self.controller.law
+
+    @property
+    def recovery(self) -> RecoveringLaw | None:
+        return None if self.controller is None else self.controller.recovery
+
+    @property
+    def supervisor(self) -> Supervisor | None:
+        return None if self.controller is None else self.controller.supervisor
+
+    @property
+    def velocity_scale(self) -> float:
+        return 1.0 if self.last_cycle is None else self.last_cycle.velocity_scale
+
+    @property
+    def last_task_value(self) -> np.ndarray | None:
+        return None if self.last_cycle is None else self.last_cycle.task_value
 
     # Inputs ------------------------------------------------------------------------------
     def _refuse(self, topic: str, reason: str) -> None:
@@ -259,7 +293,7 @@ class KinematicControllerNode(ConfiguredNode):
     def on_joint_states(self, message: JointState) -> None:
         try:
             q = self.joint_order.positions(message)
-            qd = self.joint_order.velocities(message) if self.output.interface == "effort" else None
+            qd = self.joint_order.velocities(message) if self.output_interface == "effort" else None
         except MessageRejected as error:
             self._refuse("joint_states", str(error))
             return
@@ -335,43 +369,77 @@ class KinematicControllerNode(ConfiguredNode):
         return None
 
     def try_compute(self) -> None:
+        """Answer the pending state once its reference sample is here."""
         if self.pending_state is None:
             return
         stamp, q, qd = self.pending_state
         reference = self.reference_for(stamp)
         if reference is None:
             return
+        self.pending_state = None
         if self.start_positions is None:
             self.start_positions = q
-        if self.law is None:  # a task takes its offset from this first state (start_positions)
-            self.build_law(self.parameter_values)
-            self.get_logger().info(f"{self.law!r}")
-        self.kinematics.update(q)
         try:
-            step = self._compute(reference, stamp)
-        except (ValueError, np.linalg.LinAlgError) as error:  # never die of an input
-            self.pending_state = None
+            self.kinematics.update(q)
+            if self.controller is None:  # a task takes its offset from this first state (start_positions)
+                self.controller = build_controller(self.robot, self.parameter_values, q)
+                self.get_logger().info(f"{self.controller!r}")
+            result = self.controller.compute(self.kinematics, reference, seconds(stamp), qd)
+        except InvalidState as error:
             self._refuse("joint_states", f"no command for this state: {error}")
             return
-        u = step.command
-        if self.parameter_values["limit_velocity"]:
-            u, self.velocity_scale = limit_velocity(u, self.robot.velocity_limit)
-        if self.supervisor is not None:
-            verdict = self.supervisor.check(q, u)
-            if not verdict.allowed and verdict.reason != self.supervision_reason:
-                self.get_logger().warning(f"supervisor: {verdict.reason}")
-            self.supervision_reason = "" if verdict.allowed else verdict.reason
-            u = verdict.command
-        self.pending_state = None
+        except Exception:  # not the input's fault: a bug; stop the robot for this cycle
+            self.internal_errors.record("the control cycle")
+            self._answered(stamp, self._stop_command(q, qd))
+            return
+        self.internal_errors.cleared()
+        self._answered(stamp, result.command)
+        self.error_publisher.publish(float_array(result.task_value, ",".join(self.law.task.component_names)))
+        self._log_transitions(self.last_cycle, result, stamp)
+        self.last_cycle = result
+        self.cycles += 1
+
+    def _answered(self, stamp: int, command: np.ndarray) -> None:
+        """Publish the state's command and let go of the reference samples it no longer needs."""
         self.last_answered_ns = stamp
         if self.exact_sync:
             self.references.drop_before(stamp)
         else:  # keep the sample in use: a stalled stream holds its last reference
             self.references.drop_older_than_latest_at(stamp)
-        self.command_publisher.publish(float_array(self.output.command(u, q, qd)))
-        self.error_publisher.publish(float_array(step.task_value, ",".join(self.law.task.component_names)))
-        self.last_task_value = step.task_value
-        self.cycles += 1
+        self.command_publisher.publish(float_array(command))
+
+    def _stop_command(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
+        """The step's stop (Output.stop); if even that fails, zero velocity or effort, q on position."""
+        try:
+            if self.controller is not None:
+                return self.controller.stop(q, qd)
+        except Exception:
+            self.internal_errors.record("the stop command")
+        return q.copy() if self.output_interface == "position" else np.zeros_like(q)
+
+    def _log_transitions(self, previous: CycleResult | None, result: CycleResult, stamp: int) -> None:
+        """Info once per change of phase, failure detection state and supervisor verdict; debug per cycle."""
+        logger = self.get_logger()
+        largest = float(np.max(np.abs(result.task_value)))
+        phase = "converged" if largest < self.parameter_values["convergence_tolerance"] else "tracking"
+        if phase != self.phase:
+            logger.info(f"{self.phase} -> {phase} at t = {seconds(stamp):.3f} s (max |r_i| = {largest:.3g})")
+            self.phase = phase
+        if result.recovery_state is not None:
+            before = previous.recovery_state if previous is not None and previous.recovery_state else "tracking"
+            if result.recovery_state != before:
+                logger.info(f"task error {before} -> {result.recovery_state} at t = {seconds(stamp):.3f} s")
+        if result.verdict is not None:
+            was_stopped = previous is not None and previous.verdict is not None and not previous.verdict.allowed
+            if not result.verdict.allowed and not was_stopped:
+                logger.info(f"supervisor stops the robot: {result.verdict.reason}")
+            elif result.verdict.allowed and was_stopped:
+                logger.info("supervisor lets the robot move again")
+        if logger.is_enabled_for(LoggingSeverity.DEBUG):
+            logger.debug(
+                f"t = {seconds(stamp):.3f} s: max |r_i| = {largest:.3g}, velocity scale {result.velocity_scale:.3g}, "
+                f"command {np.array2string(result.command, precision=4)}"
+            )
 
     def publish_manipulability(self) -> None:
         """[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v at the last state, for monitoring."""
@@ -383,19 +451,10 @@ class KinematicControllerNode(ConfiguredNode):
         values = np.concatenate(([manipulability.measure], manipulability.ellipsoid.semi_axes))
         self.manipulability_publisher.publish(float_array(values, "yoshikawa,sigma_1,sigma_2,sigma_3"))
 
-    def _compute(self, reference: object, stamp: int):
-        if self.recovery is None:
-            return self.law.compute(self.kinematics, reference)
-        state = self.recovery.state
-        step = self.recovery.compute(self.kinematics, reference, seconds(stamp))
-        if self.recovery.state != state:
-            self.get_logger().warning(f"task error {self.recovery.state} (was {state})")
-        return step
-
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {
             "law": repr(self.law) if self.law else "waiting for the first state (a task's offset)",
-            "output_interface": self.output.interface,
+            "output_interface": self.output_interface,
             "velocity_scale": f"{self.velocity_scale:.3g}",
             "target_source": self.source or "none",
             "cycles": self.cycles,
@@ -404,19 +463,24 @@ class KinematicControllerNode(ConfiguredNode):
             "rejected_target_poses": self.rejected[TARGET_POSE],
             "rejected_joint_references": self.rejected[JOINT_REFERENCE],
             "last_rejection": self.last_rejection,
+            "internal_errors": self.internal_errors.count,
+            "last_internal_error": self.internal_errors.last,
         }
-        if self.last_task_value is None:
+        if self.internal_errors.failing:
+            return ERROR, f"internal error in the last cycle, robot sent a stop: {self.internal_errors.last}", values
+        if self.last_cycle is None:
             waiting = "joint_states" if self.source else "a target on reference or target_pose"
             return WARN, f"waiting for {waiting}", values
-        largest = float(np.max(np.abs(self.last_task_value)))
+        cycle = self.last_cycle
+        largest = float(np.max(np.abs(cycle.task_value)))
         values["max_abs_task_error"] = f"{largest:.6g}"
         if self.last_manipulability is not None:
             values["manipulability"] = f"{self.last_manipulability:.6g}"
         warnings = []  # most urgent first; every part's values are reported whatever the status
         if self.supervisor is not None:
             values["supervisor_stops"] = self.supervisor.stop_count
-            if self.supervision_reason:
-                warnings.append(f"stopped by the supervisor: {self.supervision_reason}")
+            if cycle.verdict is not None and not cycle.verdict.allowed:
+                warnings.append(f"stopped by the supervisor: {cycle.verdict.reason}")
         if self.recovery is not None:
             values["failure_detection"] = (
                 f"{self.recovery.state}, {self.recovery.stall_count} stalls, {self.recovery.recovery_count} recoveries"

@@ -3,8 +3,12 @@ parameters, diagnostics, and main().
 
 Parameters are declared from a list of `ParameterSpec` with a ParameterDescriptor
 (description, type, range, read-only), checked when set: the node's `configure` callback
-builds everything the new values imply, and only if that succeeds are the values taken,
-so a bad value is refused with a reason and nothing is half-applied.
+builds everything the new values imply in locals and swaps it in only when every part is
+accepted, and only then are the values taken, so a bad value is refused with a reason and
+nothing is half-applied. An accepted live change is logged at info (`name: old -> new`).
+
+`InternalErrors` is how a node tells a bug from bad input: an exception its input did not
+cause is logged with its traceback (throttled), counted, and reported until a cycle passes.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import gc
 import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -96,7 +101,9 @@ class ConfiguredNode(Node):
     """A Node whose parameters come from specs and are applied through `configure`.
 
     Subclasses implement `configure(values)`, which builds the node's working objects from
-    a full set of parameter values, raising ValueError with a reason to refuse them.
+    a full set of parameter values, raising ValueError with a reason to refuse them. It is
+    all-or-nothing: it builds every part in locals first and assigns to the node only after
+    the last part is accepted, so a refused set leaves every object as it was.
     """
 
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
@@ -125,7 +132,7 @@ class ConfiguredNode(Node):
         return ()
 
     def configure(self, values: dict[str, Any]) -> None:
-        """Build the node's objects from `values`; raise ValueError to refuse them."""
+        """Build the node's objects from `values` (all of them, then assign); raise ValueError to refuse."""
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         candidate = dict(self.parameter_values)
@@ -141,8 +148,46 @@ class ConfiguredNode(Node):
             self.configure(candidate)
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
+        except Exception as error:  # a bug in configure: refuse the set, keep the node running
+            self.get_logger().error(f"internal error while configuring: {traceback.format_exc()}")
+            return SetParametersResult(successful=False, reason=f"internal error: {type(error).__name__}: {error}")
+        changes = [
+            f"{name}: {self.parameter_values[name]!r} -> {value!r}"
+            for name, value in candidate.items()
+            if value != self.parameter_values[name]
+        ]
         self.parameter_values = candidate
+        for change in changes:
+            self.get_logger().info(change)
         return SetParametersResult(successful=True)
+
+
+class InternalErrors:
+    """The exceptions of a node's callbacks that its input did not cause: bugs.
+
+    Call `record(where)` inside the `except` block: the traceback is logged at error level
+    (at most once a second), `count` grows, and `failing` holds until `cleared()` after the
+    next cycle that worked. Diagnostics report `count`, `last` and ERROR while `failing`.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._logger = node.get_logger()
+        self.count = 0
+        self.failing = False
+        self.last = ""
+
+    def record(self, where: str) -> None:
+        error = sys.exc_info()[1]
+        self.count += 1
+        self.failing = True
+        self.last = f"{where}: {type(error).__name__}: {error}"
+        self._logger.error(
+            f"internal error in {where} (a bug, not the input), #{self.count}:\n{traceback.format_exc()}",
+            throttle_duration_sec=1.0,
+        )
+
+    def cleared(self) -> None:
+        self.failing = False
 
 
 def _value_or_default(value: Any, default: Any) -> Any:

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import String
 
-from control_core.examples import EXAMPLES, run_in_core, settle_time
+from graph_tools.examples import EXAMPLES, run_in_core, settle_time
 from graph_tools.plots import plot_run as plot_run_module
 from graph_tools.plots.plot_run import plot_run
 from graph_tools.recording.bag_record import BagRecorder

@@ -13,9 +13,9 @@ from test_singularity import inward_along_the_lost_directions, straight_elbows
 
 from control_core.control.priorities import JointCentring, PrioritizedControlLaw
 from control_core.control.singularity import AdaptiveDampingLaw
-from control_core.examples import EXAMPLES
 from control_core.model.manipulability import frame_manipulability
 from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.constant_pose import ConstantPosePublisherNode

@@ -6,9 +6,9 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
-from control_core.examples import EXAMPLES
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
+from graph_tools.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped

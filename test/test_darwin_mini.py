@@ -10,11 +10,11 @@ import uaibot_reference
 from control_core.closed_loop import ClosedLoopRun, run_closed_loop
 from control_core.control.control_functions import LinearControl
 from control_core.control.control_law import KinematicControlLaw
-from control_core.examples import settle_time
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.trajectories import Circle
 from control_core.simulation.simulator import SimulatedRobot
 from control_core.tasks import MidpointTask, RelativePositionTask, StackedTask
+from graph_tools.examples import settle_time
 
 LEFT_START = [2.63894549, -0.12686379, -0.0784082]  # the course's left_arm, E
 RIGHT_START = [0.50289982, -0.12686379, -0.0784082]  # the course's right_arm, D

@@ -12,10 +12,10 @@ from control_core.control.configuration import make_task
 from control_core.control.control_functions import LinearControl
 from control_core.control.control_law import KinematicControlLaw
 from control_core.control.failure_detection import RecoveringLaw, StallDetector
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.simulation.simulator import SimulatedRobot
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 
 DT = 0.01
 
@@ -177,7 +177,9 @@ def test_example_1_never_stalls(name):
     example, robot = EXAMPLES[name], RobotModel.shipped("kuka_kr5")
     sim = SimulatedRobot(robot, DT, enforce_limits=False)
     trajectory = trajectory_for(example, robot, sim.q)
-    law = RecoveringLaw(law_for(example, robot), StallDetector(1.0, 0.05, 1e-3), seed=0)
+    law = RecoveringLaw(
+        controller_for(example, robot, robot.initial_positions).law, StallDetector(1.0, 0.05, 1e-3), seed=0
+    )
     history = run_closed_loop(law, sim, trajectory.sample, example.cycles)
     assert law.stall_count == 0, law.transitions
     assert np.linalg.norm(history.task_values[-1]) < 1e-3
@@ -191,7 +193,12 @@ def test_example_2_is_stalled_only_if_the_tolerance_is_below_its_tracking_error(
     for tolerance in (1e-3, 0.03):
         sim = SimulatedRobot(robot, DT, enforce_limits=False)
         trajectory = trajectory_for(example, robot, sim.q)
-        law = RecoveringLaw(law_for(example, robot), StallDetector(1.0, 0.05, tolerance), seed=0, max_recoveries=0)
+        law = RecoveringLaw(
+            controller_for(example, robot, robot.initial_positions).law,
+            StallDetector(1.0, 0.05, tolerance),
+            seed=0,
+            max_recoveries=0,
+        )
         run_closed_loop(law, sim, trajectory.sample, example.cycles)
         stalls[tolerance] = law.stall_count
     assert stalls[0.03] == 0 and stalls[1e-3] >= 1, stalls

@@ -9,7 +9,7 @@ from graph import Graph
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from control_core.examples import EXAMPLES, run_in_core
+from graph_tools.examples import EXAMPLES, run_in_core
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import time_ns

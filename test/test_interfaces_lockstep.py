@@ -7,8 +7,8 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped, time_ns
@@ -24,7 +24,7 @@ def task_error(q: np.ndarray) -> np.ndarray:
     kinematics.update(KR5.initial_positions)
     target = trajectory_for(EXAMPLE, KR5, KR5.initial_positions).sample(0.0)
     kinematics.update(q)
-    return law_for(EXAMPLE, KR5).task.evaluate(kinematics, target).value
+    return controller_for(EXAMPLE, KR5, KR5.initial_positions).law.task.evaluate(kinematics, target).value
 
 
 def record_states(graph) -> dict[int, np.ndarray]:

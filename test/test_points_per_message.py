@@ -12,8 +12,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from control_core.examples import EXAMPLES
 from control_core.model.robot_model import RobotModel
+from graph_tools.examples import EXAMPLES
 from ros_adapters.messages import joint_reference_samples, reference_samples, time_msg
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.joint_trajectory import JointTrajectoryPublisherNode

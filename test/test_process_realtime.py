@@ -11,9 +11,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from processes import logs, ros_args, running
 from sensor_msgs.msg import JointState
 
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.time import seconds
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from ros_adapters.messages import time_ns
 
 pytestmark = pytest.mark.process
@@ -39,7 +39,7 @@ def run_example_1_in_realtime(graph, tmp_path, output_interface: str) -> Realtim
     """robot_sim (realtime, 100 Hz), kinematic_controller (output_interface) and the constant
     pose publisher as processes, until every |r_i| < 1e-3 and 0.5 s more; fails with the logs."""
     robot = RobotModel.shipped("kuka_kr5")
-    task = law_for(EXAMPLE, robot).task
+    task = controller_for(EXAMPLE, robot, robot.initial_positions).law.task
     kinematics = Kinematics(robot)
     states: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
     statuses: list[dict[str, str]] = []

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from control_core.examples import EXAMPLES
+from graph_tools.examples import EXAMPLES
 from graph_tools.recording.bag_play import BagMessage, BagPlayer, bag_messages
 from graph_tools.recording.bag_record import BagRecorder
 from kinematic_controller.node import KinematicControllerNode

@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from control_core.control.supervision import Sphere, Supervisor
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.simulation.simulator import SimulatedRobot
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 
 DT = 0.01
 KR5 = RobotModel.shipped("kuka_kr5")
@@ -28,7 +28,11 @@ def example_1_run(supervisor: Supervisor | None, obstacle: Sphere, cycles: int =
     """
     example = EXAMPLES["example1_linear"]
     sim = SimulatedRobot(KR5, DT, enforce_limits=True)
-    trajectory, law, kinematics = trajectory_for(example, KR5, sim.q), law_for(example, KR5), Kinematics(KR5)
+    trajectory, law, kinematics = (
+        trajectory_for(example, KR5, sim.q),
+        controller_for(example, KR5, KR5.initial_positions).law,
+        Kinematics(KR5),
+    )
     clearances, first_stop = [], None
     for _ in range(cycles):
         kinematics.update(sim.q)

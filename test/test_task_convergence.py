@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from std_msgs.msg import Float64MultiArray
 
-from control_core.examples import EXAMPLES
+from graph_tools.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from task_publishers.constant_pose import ConstantPosePublisherNode

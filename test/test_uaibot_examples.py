@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import uaibot_reference
 
-from control_core.examples import EXAMPLES, run_in_core, settle_time
+from graph_tools.examples import EXAMPLES, run_in_core, settle_time
 
 UAIBOT_RUNS = {
     "example1_linear": lambda: uaibot_reference.example_1(uaibot_reference.linear_F),

@@ -2,7 +2,8 @@
 
 The node holds the parameters; these functions turn a full set of values into the law
 (task, F, damping rule or null-space objective), the failure detection, the supervisor and
-the output, raising ValueError with a reason for values that cannot work together.
+the output, and `build_controller` all of them into the one ControllerStep the node and the
+core loop call, raising ValueError with a reason for values that cannot work together.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from control_core.control.configuration import (
 )
 from control_core.control.control_functions import ControlFunction
 from control_core.control.control_law import KinematicControlLaw
+from control_core.control.controller_step import ControllerStep
 from control_core.control.failure_detection import RecoveringLaw, StallDetector
 from control_core.control.joint_control import ComputedTorqueControl
 from control_core.control.outputs import EffortOutput, Output, PositionOutput, VelocityOutput
@@ -129,7 +131,8 @@ def build_supervisor(robot: RobotModel, values: dict[str, Any], end_effector_fra
 
 
 def build_output(robot: RobotModel, values: dict[str, Any], current: Output | None) -> Output:
-    """The output; built once (its integral is state), but for live effort gains."""
+    """The output; built once (its integral is state), but for live effort gains, which give a
+    new EffortOutput going on from the current one's reference (`current` is left as it was)."""
     period, interface = values["command_period"], values["output_interface"]
     if interface == "velocity":
         return current or VelocityOutput(period)
@@ -139,5 +142,33 @@ def build_output(robot: RobotModel, values: dict[str, Any], current: Output | No
     control = ComputedTorqueControl(dynamics, values["effort_kp"], values["effort_kd"])
     if not isinstance(current, EffortOutput):
         return EffortOutput(period, control)
-    current.control = control
-    return current
+    return current.with_control(control)
+
+
+def build_controller(
+    robot: RobotModel,
+    values: dict[str, Any],
+    start_positions: np.ndarray | None,
+    current: ControllerStep | None = None,
+) -> ControllerStep | None:
+    """The whole controller step from a full set of the controller's parameter values.
+
+    Every part is built (and so checked) before anything is returned, and nothing of
+    `current` changes: a caller swaps the result in, or keeps `current` on a ValueError.
+    None while a stacked task waits for the first state's q (`start_positions`), its
+    settings checked all the same.
+
+    Args:
+        robot: the model the controller drives.
+        values: every parameter of kinematic_controller (and the `<name>.*` of a task stack).
+        start_positions: q of the first state [rad or m], None before it.
+        current: the step in use, whose output (the position or effort integral) goes on.
+    """
+    end_effector_frame = values["end_effector_frame"] or robot.default_end_effector
+    law = build_law(robot, values, task_settings(values), end_effector_frame, start_positions)
+    supervisor = build_supervisor(robot, values, end_effector_frame)
+    output = build_output(robot, values, current.output if current is not None else None)
+    if law is None:
+        return None
+    velocity_limit = robot.velocity_limit if values["limit_velocity"] else None
+    return ControllerStep(law, output, velocity_limit, supervisor, build_recovery(values, law))

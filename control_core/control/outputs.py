@@ -8,6 +8,12 @@
   tau = H(q) (qdd_ref + Kd (qd_ref - qd) + Kp (q_ref - q)) + C(q, qd) qd + G(q).
 Every output starts from the first measured state.
 
+`stop(q, qd)` is the command that stops the robot for one cycle (the controller sends it
+when a cycle fails on a bug): zero velocity; the measured q held on position; on effort the
+torque that brakes and holds against gravity, tau = H(q) (-Kd qd) + C(q, qd) qd + G(q),
+which a user of a torque-controlled arm expects (zero torque would let it fall). The
+position and effort outputs then integrate on from the measured q, so nothing jumps.
+
 `limit_velocity` scales the whole u down when a joint would exceed its limit, so the
 direction of the task-space motion is kept.
 """
@@ -45,12 +51,19 @@ class Output(ABC):
     def command(self, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The command for this cycle."""
 
+    @abstractmethod
+    def stop(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
+        """The command that stops the robot at the measured state (see the module's note)."""
+
 
 class VelocityOutput(Output):
     interface = "velocity"
 
     def command(self, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         return u
+
+    def stop(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
+        return np.zeros_like(q)
 
 
 class PositionOutput(Output):
@@ -65,6 +78,10 @@ class PositionOutput(Output):
     def command(self, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         start = q if self.target is None else self.target
         self.target = start + u * self.dt
+        return self.target
+
+    def stop(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
+        self.target = np.array(q, dtype=float)
         return self.target
 
 
@@ -87,3 +104,15 @@ class EffortOutput(Output):
         self.reference = self.reference + u * self.dt
         self.previous_u = u
         return tau
+
+    def stop(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
+        rest = np.zeros_like(q)
+        velocity = rest if qd is None else qd
+        self.reference, self.previous_u = np.array(q, dtype=float), rest
+        return self.control.torque(q, velocity, self.reference, rest, rest)
+
+    def with_control(self, control: ComputedTorqueControl) -> EffortOutput:
+        """A copy with other gains that goes on from this one's reference (nothing here changes)."""
+        output = EffortOutput(self.dt, control)
+        output.reference, output.previous_u = self.reference, self.previous_u
+        return output
