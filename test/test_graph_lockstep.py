@@ -47,8 +47,8 @@ def test_lockstep_graph_equals_the_core_loop(graph, name):
     example = EXAMPLES[name]
     expected = run_in_core(example)
     positions, task_values, _ = run_lockstep_graph(graph, example)
-    np.testing.assert_allclose(positions, expected.positions, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(task_values, expected.task_values, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(positions, expected.positions)  # the same step: to the bit
+    np.testing.assert_array_equal(task_values, expected.task_values)
 
 
 @pytest.mark.parametrize("name", ["example1_linear", "example2_linear"])
