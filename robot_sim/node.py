@@ -164,14 +164,18 @@ class RobotSimNode(ConfiguredNode):
         )
 
     def configure(self, values: dict[str, Any]) -> None:
+        """Build the robot and its sim in locals; assign them only when every part is accepted.
+
+        Once running, every parameter is read-only but for the timeouts and rates, which are
+        read where used: a live set changes nothing here."""
         if hasattr(self, "robot"):
-            return  # the sim's parameters are read-only but for the timeouts, read when used
-        self.robot = load_robot(values)
-        dynamics = RigidBodyDynamics(self.robot, values["substeps"])
-        frame = values["end_effector_frame"] or self.robot.default_end_effector
+            return
+        robot = load_robot(values)
+        dynamics = RigidBodyDynamics(robot, values["substeps"])
+        frame = values["end_effector_frame"] or robot.default_end_effector
         try:
             inverse_kinematics = InverseKinematics(
-                self.robot,
+                robot,
                 frame,
                 values["ik_position_tolerance"],
                 values["ik_orientation_tolerance"],
@@ -182,11 +186,10 @@ class RobotSimNode(ConfiguredNode):
         drives = None
         if values["lower_level_control"]:
             drives = CascadedDrives(
-                self.robot, DriveGains.for_robot(self.robot), values["dt"] / values["substeps"], model=dynamics.model
+                robot, DriveGains.for_robot(robot), values["dt"] / values["substeps"], model=dynamics.model
             )
-        self.base_frame = self.robot.base_frame
-        self.sim = SimulatedRobot(
-            self.robot,
+        sim = SimulatedRobot(
+            robot,
             values["dt"],
             values["initial_positions"] or None,
             values["enforce_joint_limits"],
@@ -194,6 +197,7 @@ class RobotSimNode(ConfiguredNode):
             inverse_kinematics=inverse_kinematics,
             drives=drives,
         )
+        self.robot, self.base_frame, self.sim = robot, robot.base_frame, sim
 
     # Commands -------------------------------------------------------------------------
     def _refuse(self, interface: Interface, reason: str) -> None:

@@ -36,11 +36,11 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
         super().__init__("joint_trajectory_publisher", PARAMETERS, **kwargs)
 
     def configure(self, values: dict[str, Any]) -> None:
-        if not hasattr(self, "robot"):
-            self.robot = load_robot(values)
-        configurations = vectors(values["positions"], "positions", self.robot.nq)
-        note = f" (positions holds {self.robot.nq} values per waypoint)"
-        self.trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
+        robot = self.robot if hasattr(self, "robot") else load_robot(values)
+        configurations = vectors(values["positions"], "positions", robot.nq)
+        note = f" (positions holds {robot.nq} values per waypoint)"
+        trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
+        self.robot, self.trajectory = robot, trajectory
 
     def message(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> JointTrajectory:
         return joint_reference_points_message(samples, stamp_ns, self.robot.joint_names)

@@ -88,14 +88,15 @@ class LiveViewNode(ConfiguredNode):
 
     def configure(self, values: dict[str, Any]) -> None:
         if not hasattr(self, "robot"):
-            self.robot = load_robot(values)
-            self.end_effector_frame = values["end_effector_frame"] or self.robot.default_end_effector
+            robot = load_robot(values)
+            end_effector_frame = values["end_effector_frame"] or robot.default_end_effector
             try:
-                self.robot.frame_id(self.end_effector_frame)
+                robot.frame_id(end_effector_frame)
             except ValueError as error:
                 raise ValueError(f"end_effector_frame: {error}") from error
             if values["path_length"] < 2:
                 raise ValueError(f"path_length must be at least 2, got {values['path_length']}")
+            self.robot, self.end_effector_frame = robot, end_effector_frame
 
     def _refuse(self, topic: str, reason: str) -> None:
         self.rejected[topic] += 1
