@@ -8,6 +8,9 @@ joint order of `joint_states` (the ros2_control forward_command_controller conve
 The last stream received is the active interface. Without a command for `command_timeout`
 seconds (realtime mode) the watchdog stops the robot: velocity goes to zero, position and
 pose hold, effort holds the pose with gravity compensation; the next valid command clears it.
+A command refused for its content is counted as rejected; an exception a command or a step
+did not cause by its content is a bug: logged with its traceback, counted as
+`internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
 
 Modes:
 - realtime: a wall-clock timer steps the robot every dt with zero-order hold of the last
@@ -38,11 +41,13 @@ from control_core.simulation.simulator import CommandRejected, Interface, Simula
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
 from ros_adapters.node_support import (
+    ERROR,
     OK,
     ROBOT_PARAMETERS,
     WARN,
     ConfiguredNode,
     Diagnostics,
+    InternalErrors,
     ParameterSpec,
     load_robot,
     run_node,
@@ -146,6 +151,7 @@ class RobotSimNode(ConfiguredNode):
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
+        self.internal_errors = InternalErrors(self)
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -205,12 +211,14 @@ class RobotSimNode(ConfiguredNode):
         self.get_logger().warning(f"{interface.value} command refused: {reason}", throttle_duration_sec=1.0)
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
+        steps = self.sim.steps
         try:
             setter(values)
+            self.accepted()
         except CommandRejected as error:
             self._refuse(interface, str(error))
-            return
-        self.accepted()
+        except Exception:
+            self._stop_on_internal_error(f"the {interface.value} command", steps)
 
     def on_pose_command(self, message: PoseStamped) -> None:
         try:
@@ -221,29 +229,50 @@ class RobotSimNode(ConfiguredNode):
             self.sim.counters[Interface.POSE].rejected += 1
             self._refuse(Interface.POSE, str(error))
             return
+        steps = self.sim.steps
         try:
             self.sim.set_pose_command(target)
+            self.accepted()
         except CommandRejected as error:
             self._refuse(Interface.POSE, str(error))
-            return
-        self.accepted()
+        except Exception:
+            self._stop_on_internal_error("the pose command", steps)
+
+    def _stop_on_internal_error(self, where: str, steps: int) -> None:
+        """A bug, not the input: logged and counted; the robot stops and holds (the watchdog's
+        stop). In lockstep the step the command was for is still taken, so the graph goes on."""
+        self.internal_errors.record(where)
+        try:
+            self.sim.expire()
+            if self.lockstep and self.sim.steps == steps:
+                self.sim.step()
+                self.publish_state()
+        except Exception:
+            self.internal_errors.record(f"stopping after an error in {where}")
 
     def accepted(self) -> None:
         self.last_command_wall = time.monotonic()
         if self.lockstep:
             self.sim.step()
             self.publish_state()
+        self.internal_errors.cleared()
 
     # Time -------------------------------------------------------------------------------
     def realtime_step(self) -> None:
-        stale = time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]
-        if stale and not self.sim.holding and self.sim.counters.accepted:
-            self.get_logger().warning(
-                f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
-            )
-            self.sim.expire()
-        self.sim.step()
-        self.publish_state()
+        steps = self.sim.steps
+        try:
+            stale = time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]
+            if stale and not self.sim.holding and self.sim.counters.accepted:
+                self.get_logger().warning(
+                    f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
+                )
+                self.sim.expire()
+            self.sim.step()
+            self.publish_state()
+        except Exception:
+            self._stop_on_internal_error("the realtime step", steps)
+            return
+        self.internal_errors.cleared()
 
     def resend_if_idle(self) -> None:
         if time.monotonic() - self.last_publish_wall >= self.parameter_values["lockstep_resend_period"]:
@@ -319,10 +348,14 @@ class RobotSimNode(ConfiguredNode):
             "watchdog_tripped": self.sim.holding,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
+            "internal_errors": self.internal_errors.count,
+            "last_internal_error": self.internal_errors.last,
         }
         for interface in Interface:
             c = counters[interface]
             values[f"{interface.value}_commands"] = f"{c.accepted} accepted, {c.rejected} rejected, {c.clamped} clamped"
+        if self.internal_errors.failing:
+            return ERROR, f"internal error, the robot stopped and holds: {self.internal_errors.last}", values
         if self.sim.holding:
             return WARN, f"stale input: no {self.sim.interface.value} command within command_timeout, holding", values
         if counters.rejected:
