@@ -67,7 +67,7 @@ def sphere_on_example_1_path() -> list[float]:
     return [*(0.5 * (start + target)).tolist(), 0.05]
 
 
-def test_graph_equals_core_when_the_supervisor_stops_the_robot(graph):
+def test_graph_equals_core_when_the_supervisor_stops_the_robot(graph, capfd):
     example = with_parameters(EXAMPLES["example1_linear"], {"supervise": True, "obstacles": sphere_on_example_1_path()})
     run, controller = assert_graph_equals_core(graph, example)
     stops = int(np.sum(run.supervisor_stops))
@@ -78,9 +78,10 @@ def test_graph_equals_core_when_the_supervisor_stops_the_robot(graph):
     assert stops > 100, f"the supervisor stopped only {stops} commands"
     assert controller.supervisor.stop_count == stops
     np.testing.assert_array_equal(run.positions[-1], run.positions[first + 1])  # stopped there for good
+    assert capfd.readouterr().err.count("supervisor stops the robot") == 1  # logged once, at the transition
 
 
-def test_graph_equals_core_through_a_stall_and_its_recovery(graph):
+def test_graph_equals_core_through_a_stall_and_its_recovery(graph, capfd):
     """The two-link arm stretched along x, the target straight behind the base: J_r^T r = 0,
     the law commands 0 for ever; failure detection moves it at random and it reaches the target."""
     example = Example(
@@ -100,3 +101,6 @@ def test_graph_equals_core_through_a_stall_and_its_recovery(graph):
     assert states[0] == "tracking" and stalls >= 1 and recoveries >= 1
     assert (recovery.stall_count, recovery.recovery_count) == (stalls, recoveries)
     assert np.linalg.norm(run.task_values[-1]) < 1e-3, "the recovered arm should reach the target"
+    log = capfd.readouterr().err
+    for transition in ("tracking -> stalled", "stalled -> recovering", "recovering -> tracking"):
+        assert log.count(f"task error {transition}") == stalls, transition

@@ -9,11 +9,12 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from rclpy.logging import LoggingSeverity
 from sensor_msgs.msg import JointState
 from test_configure_all_or_nothing import KR5, STATES, TARGET, command_for, joint_state
 
 from control_core.simulation.simulator import Interface
-from graph_tools.examples import EXAMPLES
+from graph_tools.examples import EXAMPLES, trajectory_for
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped, time_ns
@@ -133,3 +134,20 @@ def test_in_lockstep_a_faulty_cycle_holds_the_robot_one_step_and_the_run_goes_on
     still = [k for k in range(150) if np.array_equal(positions[k + 1], positions[k])]
     assert len(still) == 1 and still[0] >= 50, f"steps with no motion: {still}"
     assert node.internal_errors.count == 1 and node.report()[0] != ERROR
+
+
+def test_transitions_are_logged_once_at_info_and_cycles_at_debug(graph, capfd):
+    """Example 1's target on an ideal robot q <- q + u dt: waiting -> tracking, then converged, once each."""
+    node = graph.add(KinematicControllerNode)
+    target = trajectory_for(EXAMPLES["example1_linear"], KR5, KR5.initial_positions).sample(0.0)
+    node.on_target_pose(pose_stamped(target, 0, "base_link"))
+    q = KR5.initial_positions.copy()
+    q = q + command_for(node, q, 0) * 0.01
+    assert capfd.readouterr().err.count("waiting -> tracking") == 1
+    node.get_logger().set_level(LoggingSeverity.DEBUG)
+    for k in range(1, 600):
+        q = q + command_for(node, q, k * 10_000_000) * 0.01
+    node.get_logger().set_level(LoggingSeverity.INFO)
+    log = capfd.readouterr().err
+    assert log.count("tracking -> converged") == 1 and "waiting -> tracking" not in log, log[-3000:]
+    assert log.count("velocity scale") == 599  # the per-cycle debug line
