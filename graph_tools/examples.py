@@ -3,7 +3,8 @@
 Each example names the parameters the three nodes take (robot_sim, kinematic_controller,
 a task publisher). `run_in_core` runs the same thing with no ROS: the controller is built by
 `build_controller`, the function the node's configure calls, from the node's full parameter
-set (every ParameterSpec's default, overridden by the example's values), so the graph and
+set (every ParameterSpec's default in kinematic_controller/parameters.py, overridden by the
+example's values), so the graph and
 the core cannot drift apart. This module is a tool: it reads the node's parameter table,
 which the ground (control_core) may not import.
 """
@@ -23,7 +24,7 @@ from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Circle, ConstantPose, Trajectory, offset_pose
 from control_core.simulation.simulator import SimulatedRobot
-from kinematic_controller.node import PARAMETERS as CONTROLLER_PARAMETERS
+from kinematic_controller.parameters import DEFAULTS as CONTROLLER_DEFAULTS
 from ros_adapters.messages import reference_points_message, reference_samples
 from ros_adapters.node_support import load_robot
 
@@ -87,11 +88,10 @@ def controller_values(overrides: dict[str, Any]) -> dict[str, Any]:
     """
     if overrides.get("tasks"):
         raise ValueError("controller_values does not build task stacks; run the node for `tasks`")
-    values = {spec.name: spec.default for spec in CONTROLLER_PARAMETERS}
-    unknown = sorted(set(overrides) - set(values))
+    unknown = sorted(set(overrides) - set(CONTROLLER_DEFAULTS))
     if unknown:
         raise ValueError(f"kinematic_controller has no parameters {unknown}")
-    return {**values, **overrides}
+    return {**CONTROLLER_DEFAULTS, **overrides}
 
 
 def controller_for(example: Example, robot: RobotModel, q0: np.ndarray) -> ControllerStep:
