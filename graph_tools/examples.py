@@ -20,11 +20,13 @@ import pinocchio as pin
 from control_core.closed_loop import ClosedLoopRun, run_closed_loop
 from control_core.control.assembly import build_controller
 from control_core.control.controller_step import ControllerStep
+from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Circle, ConstantPose, Trajectory, offset_pose
 from control_core.simulation.simulator import SimulatedRobot
 from kinematic_controller.parameters import DEFAULTS as CONTROLLER_DEFAULTS
+from robot_sim.parameters import PARAMETERS as SIM_PARAMETERS
 from ros_adapters.messages import reference_points_message, reference_samples
 from ros_adapters.node_support import load_robot
 
@@ -128,15 +130,20 @@ def _model(values: dict[str, Any]) -> RobotModel:
 def run_in_core(example: Example, enforce_limits: bool = False) -> ClosedLoopRun:
     """The example's run with no ROS: the notes' ideal integrator unless limits are enforced.
 
+    The controller's output_interface (velocity, position or effort) is the sim interface
+    commanded; the sim has robot_sim's dynamics (its `substeps`) for the effort interface.
     The reference goes through `as_carried`, as the graph's does, so a lockstep graph run
     gives these numbers to the bit."""
     robot = _model(example.controller)
-    start = example.sim.get("initial_positions")
+    sim_values = {spec.name: spec.default for spec in SIM_PARAMETERS} | example.sim
+    start = sim_values["initial_positions"]
+    sim_robot = _model(sim_values)
     sim = SimulatedRobot(
-        _model(example.sim),
-        example.sim["dt"],
-        None if start is None else np.asarray(start, dtype=float),
+        sim_robot,
+        sim_values["dt"],
+        np.asarray(start, dtype=float) if start else None,
         enforce_limits=enforce_limits,
+        dynamics=RigidBodyDynamics(sim_robot, sim_values["substeps"]),
     )
     trajectory = trajectory_for(example, robot, sim.q)
     controller = controller_for(example, robot, sim.q)

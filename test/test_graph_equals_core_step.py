@@ -10,6 +10,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from test_graph_lockstep import run_lockstep_graph
 
 from control_core.model.robot_model import Kinematics, RobotModel
@@ -104,3 +105,12 @@ def test_graph_equals_core_through_a_stall_and_its_recovery(graph, capfd):
     log = capfd.readouterr().err
     for transition in ("tracking -> stalled", "stalled -> recovering", "recovering -> tracking"):
         assert log.count(f"task error {transition}") == stalls, transition
+
+
+@pytest.mark.parametrize("output_interface", ["position", "effort"])
+def test_graph_equals_core_on_the_position_and_effort_interfaces(graph, output_interface):
+    """Example 1 through the position output (q_d = q_0 + integral of u) and the effort output
+    (computed torque on the sim's rigid-body dynamics): the same step and the same sim, to the bit."""
+    example = with_parameters(EXAMPLES["example1_linear"], {"output_interface": output_interface})
+    run, _ = assert_graph_equals_core(graph, example)
+    assert np.max(np.abs(run.task_values[-1])) < 1e-3, f"{output_interface}: Example 1 not reached"
