@@ -28,13 +28,13 @@ import numpy as np
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.report import render, target
-from control_core.examples import example1_goal_positions
 from control_core.model.robot_model import RobotModel
 from control_core.model.two_link import TwoLinkArm
 from control_core.planning.collision import CollisionChecker
 from control_core.planning.cspace_grid import GridCSpace
 from control_core.planning.planner import PLANNERS, JointSpacePlanner
 from control_core.world.description import shipped_world
+from graph_tools.examples import example1_goal_positions
 
 PAIRS = 200
 SEED = 20261217

@@ -16,6 +16,10 @@ command clears it.
 Logged at info: interface switches, the watchdog's trips and clears, accepted parameter
 changes; refused commands as warnings, each reason once (then every 10 s with a count); each
 step at debug (`--ros-args --log-level debug`).
+A command refused for its content is counted as rejected; an exception a command or a step
+did not cause by its content is a bug: logged with its traceback, counted as
+`internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
+
 
 Modes:
 - realtime: a wall-clock timer steps the robot every dt with zero-order hold of the last
@@ -49,7 +53,7 @@ from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
 from ros_adapters.node_logging import RefusalLog, log_parameter_changes
-from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, load_robot, run_node
+from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -79,6 +83,7 @@ class RobotSimNode(ConfiguredNode):
         self.refusal_log = RefusalLog()
         # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
+        self.internal_errors = InternalErrors(self)
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -99,16 +104,20 @@ class RobotSimNode(ConfiguredNode):
         )
 
     def configure(self, values: dict[str, Any]) -> None:
+        """Build the robot and its sim in locals; assign them only when every part is accepted.
+
+        Once running, every parameter is read-only but watchdog_interfaces and the timeouts and
+        rates, which are read where used."""
         watched = watched_interfaces(values["watchdog_interfaces"])
         if hasattr(self, "robot"):
-            self.watched = watched  # the other live parameters (timeouts, rates) are read when used
+            self.watched = watched
             return
-        self.robot = load_robot(values)
-        dynamics = RigidBodyDynamics(self.robot, values["substeps"])
-        frame = values["end_effector_frame"] or self.robot.default_end_effector
+        robot = load_robot(values)
+        dynamics = RigidBodyDynamics(robot, values["substeps"])
+        frame = values["end_effector_frame"] or robot.default_end_effector
         try:
             inverse_kinematics = InverseKinematics(
-                self.robot,
+                robot,
                 frame,
                 values["ik_position_tolerance"],
                 values["ik_orientation_tolerance"],
@@ -119,11 +128,10 @@ class RobotSimNode(ConfiguredNode):
         drives = None
         if values["lower_level_control"]:
             drives = CascadedDrives(
-                self.robot, DriveGains.for_robot(self.robot), values["dt"] / values["substeps"], model=dynamics.model
+                robot, DriveGains.for_robot(robot), values["dt"] / values["substeps"], model=dynamics.model
             )
-        self.base_frame = self.robot.base_frame
-        self.sim = SimulatedRobot(
-            self.robot,
+        sim = SimulatedRobot(
+            robot,
             values["dt"],
             values["initial_positions"] or None,
             values["enforce_joint_limits"],
@@ -131,7 +139,7 @@ class RobotSimNode(ConfiguredNode):
             inverse_kinematics=inverse_kinematics,
             drives=drives,
         )
-        self.watched = watched
+        self.robot, self.base_frame, self.sim, self.watched = robot, robot.base_frame, sim, watched
 
     def _watched_names(self) -> str:
         return ", ".join(interface.value for interface in Interface if interface in self.watched) or "no interface"
@@ -145,12 +153,14 @@ class RobotSimNode(ConfiguredNode):
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         before = self.sim.interface, self.sim.holding
+        steps = self.sim.steps
         try:
             setter(values)
+            self.accepted(*before)
         except CommandRejected as error:
             self._refuse(interface, str(error))
-            return
-        self.accepted(*before)
+        except Exception:
+            self._stop_on_internal_error(f"the {interface.value} command", steps)
 
     def on_pose_command(self, message: PoseStamped) -> None:
         try:
@@ -162,12 +172,26 @@ class RobotSimNode(ConfiguredNode):
             self._refuse(Interface.POSE, str(error))
             return
         before = self.sim.interface, self.sim.holding
+        steps = self.sim.steps
         try:
             self.sim.set_pose_command(target)
+            self.accepted(*before)
         except CommandRejected as error:
             self._refuse(Interface.POSE, str(error))
-            return
-        self.accepted(*before)
+        except Exception:
+            self._stop_on_internal_error("the pose command", steps)
+
+    def _stop_on_internal_error(self, where: str, steps: int) -> None:
+        """A bug, not the input: logged and counted; the robot stops and holds (the watchdog's
+        stop). In lockstep the step the command was for is still taken, so the graph goes on."""
+        self.internal_errors.record(where)
+        try:
+            self.sim.expire()
+            if self.lockstep and self.sim.steps == steps:
+                self.sim.step()
+                self.publish_state()
+        except Exception:
+            self.internal_errors.record(f"stopping after an error in {where}")
 
     def accepted(self, interface_before: Interface, holding_before: bool) -> None:
         """A command was taken: log the transitions it made; in lockstep, step."""
@@ -180,19 +204,26 @@ class RobotSimNode(ConfiguredNode):
         if self.lockstep:
             self.step()
             self.publish_state()
+        self.internal_errors.cleared()
 
     # Time -------------------------------------------------------------------------------
     def realtime_step(self) -> None:
-        if self.sim.interface in self.watched and not self.sim.holding and self.sim.counters.accepted:
-            quiet = time.monotonic() - self.last_command_wall
-            if quiet > self.parameter_values["command_timeout"]:
-                self.get_logger().warning(
-                    f"no {self.sim.interface.value} command for {quiet:.3f} s (command_timeout "
-                    f"{self.parameter_values['command_timeout']} s): the watchdog stops the robot"
-                )
-                self.sim.expire()
-        self.step()
-        self.publish_state()
+        steps = self.sim.steps
+        try:
+            if self.sim.interface in self.watched and not self.sim.holding and self.sim.counters.accepted:
+                quiet = time.monotonic() - self.last_command_wall
+                if quiet > self.parameter_values["command_timeout"]:
+                    self.get_logger().warning(
+                        f"no {self.sim.interface.value} command for {quiet:.3f} s (command_timeout "
+                        f"{self.parameter_values['command_timeout']} s): the watchdog stops the robot"
+                    )
+                    self.sim.expire()
+            self.step()
+            self.publish_state()
+        except Exception:
+            self._stop_on_internal_error("the realtime step", steps)
+            return
+        self.internal_errors.cleared()
 
     def step(self) -> None:
         """One step of the sim, logged at debug."""
@@ -277,10 +308,14 @@ class RobotSimNode(ConfiguredNode):
             "watchdog_tripped": self.sim.holding,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
+            "internal_errors": self.internal_errors.count,
+            "last_internal_error": self.internal_errors.last,
         }
         for interface in Interface:
             c = counters[interface]
             values[f"{interface.value}_commands"] = f"{c.accepted} accepted, {c.rejected} rejected, {c.clamped} clamped"
+        if self.internal_errors.failing:
+            return ERROR, f"internal error, the robot stopped and holds: {self.internal_errors.last}", values
         if self.sim.holding:
             return WARN, f"stale input: no {self.sim.interface.value} command within command_timeout, holding", values
         if counters.rejected:

@@ -12,13 +12,13 @@ import math
 import numpy as np
 import pytest
 
-from control_core.examples import example1_goal_positions
 from control_core.model.robot_model import RobotModel
 from control_core.model.two_link import TwoLinkArm
 from control_core.planning.collision import CollisionChecker
 from control_core.planning.cspace_grid import GridCSpace, connected_regions
 from control_core.planning.planner import PLANNERS, JointSpacePlanner, PlanningError
 from control_core.world.description import shipped_world
+from graph_tools.examples import example1_goal_positions
 
 CENTRE = np.array([-1.0, 1.0])
 LINK_RADIUS, MASS_RADIUS = 0.04, 0.08

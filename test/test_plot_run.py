@@ -127,10 +127,10 @@ def test_a_bag_of_other_topics_is_a_one_line_error(tmp_path, capsys):
 
 
 def test_the_metrics_and_the_bag_reader_load_without_matplotlib():
-    """The run metrics live in the ground and the bag reader beside the figures: the core's
+    """The run metrics live in the ground and the bag reader beside the figures: the notes'
     examples and bag_view import neither matplotlib nor the figures."""
     probe = (
-        "import sys, control_core.examples, control_core.metrics\n"
+        "import sys, graph_tools.examples, control_core.metrics\n"
         "import graph_tools.plots.run_data, graph_tools.views.bag_view\n"
         "print(sorted(m for m in sys.modules if m.startswith(('matplotlib', 'graph_tools.plots.figures'))))"
     )
