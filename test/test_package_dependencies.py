@@ -27,6 +27,12 @@ ROSDEP_KEYS: dict[str, str | None] = {
     "matplotlib": "python3-matplotlib",
     "rosbags": "python3-rosbags-pip",
     "tqdm": "python3-tqdm",
+    "scipy": "python3-scipy",
+    # coal (collision) comes with pinocchio: inside the pin wheel; ros-jazzy-pinocchio depends on it.
+    "coal": "pinocchio",
+    # planning: OMPL's Python bindings and toppra from PyPI (package.xml says so in a comment).
+    "ompl": None,
+    "toppra": None,
     # live_view and bag_view: meshcat and the two packages its server glue imports, which pip
     # installs with it (`pip install meshcat==0.3.2`).
     "meshcat": None,
