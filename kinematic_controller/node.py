@@ -254,7 +254,7 @@ class KinematicControllerNode(ConfiguredNode):
     def _refuse(self, topic: str, reason: str) -> None:
         self.rejected[topic] += 1
         self.last_rejection = f"{topic}: {reason}"
-        self.get_logger().warning(f"{topic} refused: {reason}", throttle_duration_sec=1.0)
+        self.refusal_warnings.warning(topic, f"{topic} refused: {reason}")
 
     def on_joint_states(self, message: JointState) -> None:
         try:

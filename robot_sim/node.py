@@ -198,7 +198,7 @@ class RobotSimNode(ConfiguredNode):
     # Commands -------------------------------------------------------------------------
     def _refuse(self, interface: Interface, reason: str) -> None:
         self.last_rejection = f"{interface.value}: {reason}"
-        self.get_logger().warning(f"{interface.value} command refused: {reason}", throttle_duration_sec=1.0)
+        self.refusal_warnings.warning(interface.value, f"{interface.value} command refused: {reason}")
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         try:

@@ -101,6 +101,7 @@ class ConfiguredNode(Node):
 
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
+        self.refusal_warnings = ThrottledWarnings(self.get_logger())  # one line a second per key
         self._specs: dict[str, ParameterSpec] = {}  # filled by _declare
         self.parameter_values: dict[str, Any] = {}
         self._declare(specs)
@@ -236,3 +237,23 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
         node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+class ThrottledWarnings:
+    """Warnings logged at most once per `period` wall seconds per key (a topic, an interface).
+
+    Decided here, before rclpy's logger is called: rclpy 7.1.6's logger looks up its caller's
+    source file (inspect, ~4 ms here) on every call, throttled or not, so a flood of bad input
+    through `throttle_duration_sec` would cost the node 4 ms a message and starve its cycle.
+    """
+
+    def __init__(self, logger: Any, period: float = 1.0) -> None:
+        self._logger = logger
+        self._period = period
+        self._last: dict[str, float] = {}
+
+    def warning(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last.get(key, -float("inf")) >= self._period:
+            self._last[key] = now
+            self._logger.warning(text)

@@ -64,7 +64,7 @@ class ConstantPosePublisherNode(ReferencePublisherNode):
             kinematics.update(q)
             self.start_pose = kinematics.pose(self.robot.frame_id(frame))
         except (MessageRejected, RobotModelError) as error:
-            self.get_logger().warning(f"cannot take the start pose: {error}", throttle_duration_sec=1.0)
+            self.refusal_warnings.warning("joint_states", f"cannot take the start pose: {error}")
             return
         self.destroy_subscription(self.start_subscription)
         self.trajectory = offset_pose(self.start_pose, self.position, self.rpy)
