@@ -3,8 +3,8 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing (default: all; the 1 kHz loop
-records 60 s, the two bag benchmarks take about 35 s together).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, fuzz_ros (default: all; the 1 kHz loop
+records 60 s, the two bag benchmarks take about 35 s together, fuzz_ros 10-15 minutes).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -21,6 +21,7 @@ from benchmarks import (
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
+    fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
     realtime_jitter,
@@ -38,6 +39,7 @@ BENCHMARKS = {
     "realtime_loop_1khz": realtime_loop_1khz,
     "bag_record_throughput": bag_record_throughput,
     "bag_replay_timing": bag_replay_timing,
+    "fuzz_ros": fuzz_ros,
 }
 
 
