@@ -14,6 +14,7 @@ newest sample not later than the state.
 
 from __future__ import annotations
 
+from time import monotonic
 from typing import Any
 
 import numpy as np
@@ -175,6 +176,10 @@ PARAMETERS = ROBOT_PARAMETERS + (
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 
+#: In wall time, joint_states that resume after this long a silence (and after more than five
+#: of their own previous intervals) are a new state stream: a restarted sim, a link back up.
+NEW_STREAM_GAP = 0.5  # [s]
+
 
 class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
@@ -192,6 +197,8 @@ class KinematicControllerNode(ConfiguredNode):
         self.supervision_reason = ""
         self.last_manipulability: float | None = None
         self.last_answered_ns: int | None = None
+        self.last_state_wall: float | None = None  # [s] monotonic, when the last state came
+        self.state_interval = 0.0  # [s] between the last two states
         self.last_task_value: np.ndarray | None = None
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
@@ -270,8 +277,25 @@ class KinematicControllerNode(ConfiguredNode):
             if stamp < self.last_answered_ns:
                 self.get_logger().info("sim time went back: a new run; references cleared")
                 self.references.clear()
+                self.start_over()
+        now = monotonic()
+        if not self.exact_sync and self.last_state_wall is not None:
+            silence = now - self.last_state_wall
+            if self.start_positions is not None and silence > max(NEW_STREAM_GAP, 5.0 * self.state_interval):
+                self.get_logger().info(f"joint_states resumed after {silence:.2f} s: a new state stream")
+                self.start_over()
+            else:
+                self.state_interval = silence
+        self.last_state_wall = now
         self.pending_state = (stamp, q, qd)
         self.try_compute()
+
+    def start_over(self) -> None:
+        """A new state stream: no command is built on the old one. The output's integral (position,
+        effort) and a task's start pose (relative offsets) are taken anew from its next state."""
+        self.output = build_output(self.robot, self.parameter_values, None)
+        self.start_positions = None
+        self.build_law(self.parameter_values)
 
     def _take_samples(self, source: str, samples: list[tuple[int, object]]) -> None:
         if self.source != source:
