@@ -146,6 +146,7 @@ class RobotSimNode(ConfiguredNode):
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
+        self.watchdog_trips = 0  # how many times the watchdog stopped the robot
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -237,6 +238,7 @@ class RobotSimNode(ConfiguredNode):
             self.get_logger().warning(
                 f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
             )
+            self.watchdog_trips += 1
             self.sim.expire()
         self.sim.step()
         self.publish_state()
@@ -313,6 +315,7 @@ class RobotSimNode(ConfiguredNode):
             "clamped_commands": counters.clamped,
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
+            "watchdog_trips": self.watchdog_trips,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
         }
