@@ -66,7 +66,7 @@ def test_kill_9_of_the_controller_stops_the_robot_and_a_restart_converges(fault_
     drift = max(float(np.max(np.abs(s.q - held[0].q))) for s in held)
     assert drift == 0.0 and all(not np.any(s.qd) for s in held), f"moved {drift:.3g} rad while no controller ran"
     status = run.diagnostics["robot_sim"][-1]
-    assert status["watchdog_tripped"] == "True", status
+    assert status["watchdog_tripped"] == "True" and int(status["watchdog_trips"]) >= 1, status
 
     restarted = time.monotonic()
     run.start("kinematic_controller")
