@@ -95,6 +95,22 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
     return vector
 
 
+def _effort_refusal(robot: RobotModel, dynamics: RigidBodyDynamics | None, q: np.ndarray) -> str:
+    """Why the rigid-body dynamics cannot be integrated for this model, or '': a joint that moves
+    no inertia (a URDF without <inertial>, and no rotor inertia) has H_jj = 0, and qdd = H^-1 tau
+    is then NaN."""
+    if dynamics is None:
+        return "this sim has no dynamics model: effort commands need one"
+    diagonal = np.diag(dynamics.mass_matrix(q))
+    massless = [name for name, inertia in zip(robot.joint_names, diagonal, strict=True) if not inertia > 1e-12]
+    if massless:
+        return (
+            f"the model has no inertia for joints {massless} (no <inertial> in the URDF): "
+            "effort commands need the links' masses"
+        )
+    return ""
+
+
 class SimulatedRobot:
     """A robot with velocity, position, pose and effort interfaces, stepped by dt.
 
@@ -142,6 +158,10 @@ class SimulatedRobot:
                 f"initial_positions {self.q.tolist()} are outside the joint limits "
                 f"[{robot.lower.tolist()}, {robot.upper.tolist()}]"
             )
+        #: Why effort commands are refused on this model ('' when they are taken).
+        self.effort_refusal = _effort_refusal(robot, dynamics, self.q)
+        if drives is not None and self.effort_refusal:
+            raise ValueError(f"lower-level control (the drives) integrates the dynamics, but {self.effort_refusal}")
         self.velocity = np.zeros(robot.nq)
         self.effort = np.zeros(robot.nq)
         self.steps = 0
@@ -226,9 +246,9 @@ class SimulatedRobot:
 
     def set_effort_command(self, values: object) -> None:
         """Apply tau = values [N m or N] from now on, clamped to the effort limits."""
-        if self.dynamics is None:
+        if self.effort_refusal:
             self.counters[Interface.EFFORT].rejected += 1
-            raise CommandRejected("this sim has no dynamics model: effort commands need one")
+            raise CommandRejected(self.effort_refusal)
         command = self._take(Interface.EFFORT, values, "effort command")
         command = self._clamped(Interface.EFFORT, command, self._effort_lower, self.robot.effort_limit)
         self._select(Interface.EFFORT)
