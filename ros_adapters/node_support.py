@@ -14,11 +14,14 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -195,6 +198,31 @@ class Diagnostics:
         self._publisher.publish(array)
 
 
+def params_file_problem(args: Sequence[str]) -> str | None:
+    """Why a `--params-file` among the ROS arguments cannot be used, or None: checked before
+    rclpy.init, which fails on it with a traceback (and rcl's parser names no line)."""
+    arguments = list(args)
+    if "--ros-args" not in arguments:
+        return None
+    for index in range(arguments.index("--ros-args") + 1, len(arguments)):
+        if arguments[index] != "--params-file":
+            continue
+        if index + 1 == len(arguments):
+            return "--params-file needs the name of a parameters file"
+        path = Path(arguments[index + 1])
+        try:
+            content = yaml.safe_load(path.read_text())
+        except OSError as error:
+            return f"cannot read the parameters file {path}: {error.strerror}"
+        except yaml.YAMLError as error:
+            mark = getattr(error, "problem_mark", None)
+            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            return f"the parameters file {path} is not valid YAML{where}: {getattr(error, 'problem', None) or error}"
+        if not isinstance(content, dict):
+            return f"the parameters file {path} is not a mapping of node names to ros__parameters"
+    return None
+
+
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
 
@@ -203,7 +231,15 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
     messages get half a second to reach reliable subscribers); one whose work can break
     for good names the exceptions in `fatal_errors`: they are printed in one line, exit 2.
     """
-    rclpy.init(args=args)
+    problem = params_file_problem(sys.argv if args is None else args)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=args)
+    except RCLError as error:  # malformed ROS arguments: rcl's reason, without its source locations
+        print(f"error: {str(error).split(', at /')[0]}", file=sys.stderr)
+        return 2
     try:
         node = node_factory()
     except (ValueError, ParameterException) as error:
