@@ -105,33 +105,36 @@ def test_kill_9_of_robot_sim_and_a_restart_the_controller_starts_over_on_the_new
         assert not late, f"{len(late)} commands more than 0.3 s after robot_sim died"
         restarted = time.monotonic()
         run.start("robot_sim")
-        run.wait(lambda: run.states[-1].wall > restarted, 30, "joint_states from the restarted robot_sim")
-        old = _first(run.states, lambda s: s.wall > restarted)
-        new_start = run.states[old]
-        np.testing.assert_allclose(new_start.q, run.states[0].q, atol=1e-12, err_msg="the new sim is not at q_0")
-        run.wait(lambda: _first(run.commands, lambda c: c.wall > killed + 0.3) is not None, 30, "a new command")
-        first = _first(run.commands, lambda c: c.wall > killed + 0.3)
+        # The restarted sim is at q_0 (initial_positions: the robot's own) until its first command
+        # comes, so that command must be built on q_0, whichever of its states the controller (or
+        # the monitor, whose subscription may match later) heard first.
+        q0 = run.states[0].q
+        run.wait(lambda: _first(run.commands, lambda c: c.wall > restarted) is not None, 30, "a new command")
+        first = _first(run.commands, lambda c: c.wall > restarted)
         command = run.commands[first].values
-        new_states = [s.q for s in run.states[old : old + 50]]
         if output_interface == "velocity":
-            # The law at a new state gives this command; at the last old state it gives another.
-            distance = min(float(np.max(np.abs(command - run.law_command(q)))) for q in new_states)
-            assert distance < 1e-9, f"the first command after the restart is no law command at a new state ({distance})"
+            # The law at q_0 gives this command; at the last old state it gives another.
+            distance = float(np.max(np.abs(command - run.law_command(q0))))
+            assert distance < 1e-9, f"the first command after the restart is not the law's at q_0 (off by {distance})"
             assert np.max(np.abs(command - run.law_command(old_q))) > 1e-3
         else:
-            # q_d = q + u dt from a new state: within one step at the velocity limits of it.
+            # q_d = q_0 + u dt: within one step at the velocity limits of q_0.
             reach = KR5.velocity_limit * DT + 1e-9
-            near = [bool(np.all(np.abs(command - q) <= reach)) for q in new_states]
-            assert any(near), (
+            assert np.all(np.abs(command - q0) <= reach), (
                 f"the first position command after the restart, {command.round(3).tolist()}, is not within one "
-                f"step of any new state (q_0 = {new_start.q.round(3).tolist()}, the old q {old_q.round(3).tolist()})"
+                f"step of q_0 = {q0.round(3).tolist()} (the old q {old_q.round(3).tolist()})"
             )
+        old = _first(run.states, lambda s: s.wall > restarted)
+        heard = run.states[old].q
+        assert np.array_equal(heard, q0) or run.states[old].wall > run.commands[first].wall, (
+            "a moved sim before a command"
+        )
         converge = run.converge()
         run.assert_states_valid()
         recovered = run.states[old].wall - killed
         print(
-            f"robot_sim kill -9 ({output_interface}): new states {recovered:.2f} s after the kill, the first command "
-            f"{run.commands[first].wall - run.states[old].wall:.3f} s after the first new state, built on a new state; "
+            f"robot_sim kill -9 ({output_interface}): new states heard {recovered:.2f} s after the kill, the first "
+            f"command {run.commands[first].wall - restarted:.2f} s after the restart, built on the new q_0; "
             f"converged {converge:.2f} s later"
         )
     finally:
