@@ -124,6 +124,7 @@ def test_kill_9_of_robot_sim_and_a_restart_the_controller_starts_over_on_the_new
                 f"the first position command after the restart, {command.round(3).tolist()}, is not within one "
                 f"step of q_0 = {q0.round(3).tolist()} (the old q {old_q.round(3).tolist()})"
             )
+        run.wait(lambda: run.states[-1].wall > restarted, 30, "the monitor to hear the restarted sim")
         old = _first(run.states, lambda s: s.wall > restarted)
         heard = run.states[old].q
         assert np.array_equal(heard, q0) or run.states[old].wall > run.commands[first].wall, (
