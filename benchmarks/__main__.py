@@ -3,9 +3,9 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal (default:
-all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together, planning
-about 6 min).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros
+(default: all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together,
+planning about 6 min, fuzz_ros 10-15 minutes).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -22,6 +22,7 @@ from benchmarks import (
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
+    fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
     planning,
@@ -43,6 +44,7 @@ BENCHMARKS = {
     "bag_replay_timing": bag_replay_timing,
     "planning": planning,
     "time_optimal": time_optimal,
+    "fuzz_ros": fuzz_ros,
 }
 
 

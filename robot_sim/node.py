@@ -52,7 +52,7 @@ from control_core.simulation.simulator import CommandRejected, Interface, Simula
 from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
-from ros_adapters.node_logging import RefusalLog, log_parameter_changes
+from ros_adapters.node_logging import log_parameter_changes
 from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -80,10 +80,10 @@ class RobotSimNode(ConfiguredNode):
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
-        self.refusal_log = RefusalLog()
         # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
         self.internal_errors = InternalErrors(self)
+        self.watchdog_trips = 0  # how many times the watchdog stopped the robot
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -147,9 +147,7 @@ class RobotSimNode(ConfiguredNode):
     # Commands -------------------------------------------------------------------------
     def _refuse(self, interface: Interface, reason: str) -> None:
         self.last_rejection = f"{interface.value}: {reason}"
-        line = self.refusal_log.line(self.last_rejection)
-        if line is not None:
-            self.get_logger().warning(f"command refused: {line}")
+        self.refusal_warnings.warning(f"command refused: {self.last_rejection}")
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         before = self.sim.interface, self.sim.holding
@@ -217,6 +215,7 @@ class RobotSimNode(ConfiguredNode):
                         f"no {self.sim.interface.value} command for {quiet:.3f} s (command_timeout "
                         f"{self.parameter_values['command_timeout']} s): the watchdog stops the robot"
                     )
+                    self.watchdog_trips += 1
                     self.sim.expire()
             self.step()
             self.publish_state()
@@ -306,6 +305,7 @@ class RobotSimNode(ConfiguredNode):
             "clamped_commands": counters.clamped,
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
+            "watchdog_trips": self.watchdog_trips,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
             "internal_errors": self.internal_errors.count,

@@ -90,3 +90,19 @@ class RefusalLog:
             return False
         recent.append(now)
         return True
+
+
+class RefusalWarnings:
+    """Logs refused input as warnings, as few as RefusalLog says, deciding before rclpy's logger
+    is called: rclpy 7.1.6's logger looks up its caller's source file (inspect, ~4 ms here) on
+    every call, throttled or not, so a flood of bad input through `throttle_duration_sec`
+    would cost the node 4 ms a message and starve its cycle."""
+
+    def __init__(self, logger: Any, log: RefusalLog | None = None) -> None:
+        self._logger = logger
+        self._log = RefusalLog() if log is None else log
+
+    def warning(self, reason: str) -> None:
+        line = self._log.line(reason)
+        if line is not None:
+            self._logger.warning(line)
