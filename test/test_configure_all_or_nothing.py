@@ -85,8 +85,11 @@ class Recorder:
 
 
 def started_controller(graph, base: dict[str, Any]) -> tuple[KinematicControllerNode, np.ndarray]:
-    """A controller with a target and its first state answered; returns it and that command."""
-    node = graph.add(KinematicControllerNode, **base)
+    """A controller with a target and its first state answered; returns it and that command.
+
+    On sim time, as in lockstep: in wall time the tests' 1.2 s pause between two states would
+    make the second one a new state stream (a restarted sim), which starts the output over."""
+    node = graph.add(KinematicControllerNode, use_sim_time=True, **base)
     node.on_target_pose(pose_stamped(TARGET, 0, "base_link"))
     return node, command_for(node, STATES[0], 0)
 
