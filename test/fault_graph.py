@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -18,6 +17,7 @@ from std_msgs.msg import Float64MultiArray
 from control_core.control.outputs import limit_velocity
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from graph_tools.processes import Process, ros_args, stop
 from ros_adapters.messages import time_ns
 
@@ -60,7 +60,7 @@ class FaultGraph:
 
     def __post_init__(self) -> None:
         self.kinematics = Kinematics(KR5)
-        self.law = law_for(EXAMPLE, KR5)
+        self.law = controller_for(EXAMPLE, KR5, KR5.initial_positions).law
         monitor = self.graph.node("fault_monitor")
         monitor.create_subscription(JointState, "joint_states", self._on_state, 1000)
         monitor.create_subscription(

@@ -12,11 +12,11 @@ import time
 
 import numpy as np
 import pytest
-from control_core.examples import trajectory_for
 from fault_graph import COMMAND_TIMEOUT, DT, EXAMPLE, KR5, FaultGraph
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from graph_tools.examples import trajectory_for
 from graph_tools.processes import ros_args
 
 pytestmark = pytest.mark.process

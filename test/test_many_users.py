@@ -15,7 +15,6 @@ import os
 import numpy as np
 import pytest
 import rclpy
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 from diagnostic_msgs.msg import DiagnosticArray
 from processes import ros_args
 from rclpy.experimental import EventsExecutor
@@ -23,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.examples import EXAMPLES, law_for, trajectory_for
 from graph_tools.isolation import reserve_domain_ids
 from graph_tools.processes import Process, stop
 

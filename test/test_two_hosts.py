@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from control_core.examples import EXAMPLES, law_for, trajectory_for
 
 from control_core.model.robot_model import Kinematics, RobotModel
+from graph_tools.examples import EXAMPLES, law_for, trajectory_for
 from graph_tools.processes import find_executable, ros_args
 
 pytestmark = pytest.mark.process
