@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from control_core.model.robot_model import Kinematics, RobotModel
-from graph_tools.examples import EXAMPLES, law_for, trajectory_for
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from graph_tools.isolation import reserve_domain_ids
 from graph_tools.processes import Process, stop
 
@@ -101,7 +101,7 @@ def test_graphs_in_other_namespaces_and_domains_never_hear_each_other(graph, tmp
         start("kinematic_controller", "/arm1", **EXAMPLE.controller)
         start(EXAMPLE.publisher, "/arm1", **EXAMPLE.publisher_parameters)
 
-        task = law_for(EXAMPLE, KR5).task
+        task = controller_for(EXAMPLE, KR5, KR5.initial_positions).law.task
         target = trajectory_for(EXAMPLE, KR5, q0).sample(0.0)
         kinematics = Kinematics(KR5)
 

@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from control_core.model.robot_model import Kinematics, RobotModel
-from graph_tools.examples import EXAMPLES, law_for, trajectory_for
+from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from graph_tools.processes import find_executable, ros_args
 
 pytestmark = pytest.mark.process
@@ -166,7 +166,7 @@ def test_example_1_across_two_hosts_converges_and_survives_a_2_s_partition(two_h
         sim_host.node("robot_sim", sim_arguments)
         _wait(lambda: monitor.states, 30, "joint_states in the sim's namespace", logs)
         q0 = monitor.states[0][2]
-        task = law_for(EXAMPLE, KR5).task
+        task = controller_for(EXAMPLE, KR5, KR5.initial_positions).law.task
         target = trajectory_for(EXAMPLE, KR5, q0).sample(0.0)
         kinematics = Kinematics(KR5)
 
