@@ -311,6 +311,8 @@ class RobotSimNode(ConfiguredNode):
             "accepted_commands": counters.accepted,
             "rejected_commands": counters.rejected,
             "clamped_commands": counters.clamped,
+            "passive_joints": ", ".join(self.robot.passive_joints),
+            "passive_torque_commands": self.sim.passive_torque_commands,
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
             "joint_limits_enforced": self.sim.enforce_limits,

@@ -40,6 +40,9 @@ class RobotModel:
             joint vector of this package (joint_states, commands, q).
         lower, upper: position limits [rad or m].
         velocity_limit: [rad/s or m/s]. effort_limit: [N m or N].
+        actuated: (n,) bool, the joints a motor drives. A joint whose URDF effort limit is 0
+            (`<limit effort="0"/>`) is passive: no torque can be applied there (the acrobot's
+            shoulder). passive_joints: the names of the others.
         initial_positions: the robot's own start configuration ("home" in its SRDF, else
             zero clipped into the limits).
         default_end_effector: the frame tasks act on when none is named: the last frame of
@@ -66,6 +69,8 @@ class RobotModel:
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
         self.velocity_limit = np.array(self.model.velocityLimit, dtype=float)
         self.effort_limit = np.array(self.model.effortLimit, dtype=float)
+        self.actuated = self.effort_limit > 0.0
+        self.passive_joints: list[str] = [n for n, a in zip(self.joint_names, self.actuated, strict=True) if not a]
         if srdf_path is not None:
             pin.loadReferenceConfigurations(self.model, str(srdf_path), False)
         if "home" in self.model.referenceConfigurations:

@@ -13,6 +13,9 @@ through per-joint cascaded controllers that compute torques for the same dynamic
 
 Limits: positions stay within [lower, upper], velocities within the velocity limits and
 torques within the effort limits; every clamped command is counted.
+Passive joints (effort limit 0 in the URDF, `RobotModel.actuated` False): the effort interface
+applies no torque there; an effort command asking for one is clamped to zero there and counted
+in `passive_torque_commands` (besides `clamped`).
 """
 
 from __future__ import annotations
@@ -159,6 +162,9 @@ class SimulatedRobot:
         self._step_upper = robot.velocity_limit * self.dt  # the position interface's reach in one dt
         self._step_lower = -self._step_upper
         self._effort_lower = -robot.effort_limit
+        self._passive = ~robot.actuated
+        #: Effort commands that asked for torque at a passive joint (it was clamped to zero there).
+        self.passive_torque_commands = 0
         self._effort_torque = self._effort_clamp(self._effort_command)
 
     # Time --------------------------------------------------------------------------------
@@ -225,11 +231,13 @@ class SimulatedRobot:
             self.drives.set_position_target(target)
 
     def set_effort_command(self, values: object) -> None:
-        """Apply tau = values [N m or N] from now on, clamped to the effort limits."""
+        """Apply tau = values [N m or N] from now on, clamped to the effort limits (0 at a passive joint)."""
         if self.dynamics is None:
             self.counters[Interface.EFFORT].rejected += 1
             raise CommandRejected("this sim has no dynamics model: effort commands need one")
         command = self._take(Interface.EFFORT, values, "effort command")
+        if command[self._passive].any():
+            self.passive_torque_commands += 1
         command = self._clamped(Interface.EFFORT, command, self._effort_lower, self.robot.effort_limit)
         self._select(Interface.EFFORT)
         self._effort_command = command
