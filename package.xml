@@ -26,6 +26,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- python-control (control==0.10.2, the LQR solver) has no rosdep key: pip install it. -->
   <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2); no rosdep key -->
 
   <test_depend>python3-pytest</test_depend>

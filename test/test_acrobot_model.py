@@ -70,7 +70,7 @@ def test_pinocchio_aba_equals_the_closed_form_acrobot_at_random_states(name):
 def test_the_shoulder_is_passive_and_upright_is_an_equilibrium(name):
     robot = RobotModel.shipped(name)
     assert robot.actuated.tolist() == [False, True] and robot.passive_joints == ["joint_1"]
-    assert robot.effort_limit[1] == 20.0
+    assert robot.effort_limit[1] == {"acrobot": 100.0, "acrobot_spong": 20.0}[name]
     dynamics = RigidBodyDynamics(robot)
     np.testing.assert_allclose(dynamics.gravity(np.array([np.pi / 2, 0.0])), 0.0, atol=1e-12)
     np.testing.assert_allclose(robot.initial_positions, [-np.pi / 2, 0.0], atol=0, rtol=0)

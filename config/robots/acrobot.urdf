@@ -11,7 +11,7 @@
      torque there and counts every command that asks for one. joint_2 is the only actuated joint.
      Limits: the joints turn freely (revolute with +-100 rad, about 16 turns each way; pinocchio's
      continuous joints would need nq != nv, which the package does not support), at up to 50 rad/s;
-     |tau_2| <= 20 N m, the saturation of Drake's acrobot swing-up example. -->
+     |tau_2| <= 100 N m, the two-link arm's motor. -->
 <robot name="acrobot">
   <material name="link_blue"><color rgba="0.2 0.4 0.9 1.0"/></material>
   <material name="mass_red"><color rgba="0.85 0.15 0.1 1.0"/></material>
@@ -47,13 +47,13 @@
       <material name="mass_red"/>
     </visual>
   </link>
-  <!-- The elbow carries the one motor, |tau_2| <= 20 N m. -->
+  <!-- The elbow carries the one motor, |tau_2| <= 100 N m. -->
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
     <child link="link_2"/>
     <origin xyz="1.0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-100" upper="100" velocity="50.0" effort="20.0"/>
+    <limit lower="-100" upper="100" velocity="50.0" effort="100.0"/>
   </joint>
   <link name="link_2">
     <inertial>
