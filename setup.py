@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "robot_sim = robot_sim.node:main",
             "kinematic_controller = kinematic_controller.node:main",
+            "lqr_controller = joint_controllers.lqr_node:main",
             "constant_pose_publisher = task_publishers.constant_pose:main",
             "circle_publisher = task_publishers.circle:main",
             "lemniscate_publisher = task_publishers.lemniscate:main",

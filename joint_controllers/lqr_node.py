@@ -1,0 +1,153 @@
+"""lqr_controller: joint-level LQR at an equilibrium, on the effort interface (CMU notes 003).
+
+Takes `joint_states` (q, qd), publishes `effort_commands` tau = S_a (u* - K (x - x*)), one
+command per state: at the sim's rate, and in lockstep (use_sim_time) exactly once per state, so
+the graph computes what the core loop (`control_core.joint_loop.run_effort_loop`) computes.
+K and S come from the linearization at the equilibrium (`equilibrium`, Q, R); a live change of
+them is checked whole (Q, R definite, (A, B) stabilizable, the equilibrium holdable with the
+actuated joints) and refused with the reason, the running regulator kept.
+/diagnostics: the equilibrium, K, the cost to go (x - x*)^T S (x - x*), counters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import traceback
+from typing import Any
+
+import numpy as np
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from control_core.control.lqr import LqrRegulator
+from control_core.model.dynamics import RigidBodyDynamics
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import MessageRejected, float_array, time_ns
+from ros_adapters.node_support import (
+    OK,
+    ROBOT_PARAMETERS,
+    WARN,
+    ConfiguredNode,
+    Diagnostics,
+    ParameterSpec,
+    load_robot,
+    run_node,
+)
+
+#: The named configuration (SRDF group_state) used when `equilibrium` is empty.
+UPRIGHT = "upright"
+
+PARAMETERS = (
+    dataclasses.replace(ROBOT_PARAMETERS[0], default="acrobot_spong"),
+    *ROBOT_PARAMETERS[1:],
+    ParameterSpec(
+        "equilibrium",
+        [],
+        f"q* at rest [rad or m], one value per joint; empty: the robot's '{UPRIGHT}' configuration (SRDF).",
+    ),
+    ParameterSpec(
+        "Q",
+        [10.0, 10.0, 1.0, 1.0],
+        "State weight of x = (q, qd): 2n diagonal values or the (2n)^2 entries row by row; positive semidefinite. "
+        "Default: Drake's acrobot example.",
+    ),
+    ParameterSpec(
+        "R",
+        [1.0],
+        "Input weight of the actuated torques: m diagonal values or the m^2 entries; positive definite.",
+    ),
+    ParameterSpec(
+        "torque_limit",
+        0.0,
+        "|u_i| <= torque_limit [N m] at each actuated joint; 0: the URDF's effort limits.",
+        minimum=0.0,
+        maximum=1e6,
+    ),
+)
+
+
+class LqrControllerNode(ConfiguredNode):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("lqr_controller", PARAMETERS, **kwargs)
+        self.exact_sync = bool(self.get_parameter("use_sim_time").value)
+        self.joint_order = JointOrder(self.robot.joint_names)
+        self.cycles = 0
+        self.rejected_states = 0
+        self.internal_errors = 0
+        self.last_rejection = ""
+        self.last_answered_ns: int | None = None
+        self.last_cost: float | None = None
+        self.command_publisher = self.create_publisher(Float64MultiArray, "effort_commands", 10)
+        # In lockstep every state is one step, answered once; in wall time only the newest matters.
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
+        self.diagnostics = Diagnostics(self, self.report)
+        self.get_logger().info(f"{self.regulator!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+
+    def configure(self, values: dict[str, Any]) -> None:
+        if not hasattr(self, "robot"):
+            self.robot = load_robot(values)
+            self.dynamics = RigidBodyDynamics(self.robot)
+        equilibrium = values["equilibrium"] or self._named_configuration(UPRIGHT)
+        limit = values["torque_limit"] or None
+        self.regulator = LqrRegulator(self.dynamics, np.array(equilibrium), values["Q"], values["R"], limit)
+
+    def _named_configuration(self, name: str) -> np.ndarray:
+        configurations = self.robot.model.referenceConfigurations
+        if name not in configurations:
+            raise ValueError(f"equilibrium is empty and robot '{self.robot.name}' has no '{name}' configuration")
+        return np.array(configurations[name])
+
+    def on_joint_states(self, message: JointState) -> None:
+        try:
+            q = self.joint_order.positions(message)
+            qd = self.joint_order.velocities(message)
+        except MessageRejected as error:
+            self.rejected_states += 1
+            self.last_rejection = f"joint_states: {error}"
+            self.get_logger().warning(f"joint_states refused: {error}", throttle_duration_sec=1.0)
+            return
+        stamp = time_ns(message.header.stamp)
+        if self.exact_sync and stamp == self.last_answered_ns:
+            return  # the sim repeating a state it already has a command for
+        try:
+            tau = self.regulator.torque(q, qd)
+            self.last_cost = self.regulator.cost_to_go(q, qd)
+        except Exception:  # not the input's fault (it was checked): a bug, reported as one
+            self.internal_errors += 1
+            self.get_logger().error(f"internal error, zero torque this cycle:\n{traceback.format_exc()}")
+            tau = np.zeros(self.robot.nq)
+        self.last_answered_ns = stamp
+        self.command_publisher.publish(float_array(tau))
+        self.cycles += 1
+
+    def report(self) -> tuple[int, str, dict[str, Any]]:
+        regulator = self.regulator
+        n = self.robot.nq
+        values: dict[str, Any] = {
+            "robot": self.robot.name,
+            "equilibrium": np.round(regulator.linearization.x_star[:n], 9).tolist(),
+            "u_star": np.round(regulator.linearization.u_star, 9).tolist(),
+            "K": np.round(regulator.gains.K, 6).tolist(),
+            "closed_loop_poles": np.round(regulator.gains.poles, 6).tolist(),
+            "torque_limit": regulator.torque_limit.tolist(),
+            "cost_to_go": "none yet" if self.last_cost is None else f"{self.last_cost:.6g}",
+            "cycles": self.cycles,
+            "rejected_joint_states": self.rejected_states,
+            "internal_errors": self.internal_errors,
+            "last_rejection": self.last_rejection,
+        }
+        if self.internal_errors:
+            return WARN, f"{self.internal_errors} internal errors (zero torque those cycles)", values
+        if self.last_cost is None:
+            return WARN, "waiting for joint_states", values
+        if self.rejected_states:
+            return WARN, f"balancing; {self.rejected_states} joint_states refused", values
+        return OK, "balancing", values
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(LqrControllerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
