@@ -9,6 +9,10 @@ errors are target minus measured. A gain is a scalar or one value per joint (a d
 - `PDControl`: tau = Kp (theta* - theta) - Kd thetadot (+ G(theta*)). Without the gravity
   feedforward it settles where Kp (theta* - theta) = G(theta), short of the target; with it
   (the notes' "feedforward PD control", tau* = G(theta*) for a target at rest) it reaches theta*.
+- `PIDControl`: tau = Kp (theta* - theta) + Ki integral of (theta* - theta) dt - Kd thetadot, the
+  notes' PID: the integrator takes the place of G(theta*) and removes PD's steady-state error
+  with no gravity model. Anti-windup by clamping (conditional integration): while a joint's
+  torque is saturated and its error would drive it further into saturation, its integral holds.
 - `ComputedTorqueControl`: tau = H(q) (qdd_ref + Kd (qd_ref - qd) + Kp (q_ref - q)) + C qd + G,
   the notes' feedforward tau*(t) with the feedback passed through H: the exact linearization,
   after which every joint's error e = q_ref - q obeys e'' + Kd e' + Kp e = 0.
@@ -111,6 +115,78 @@ class PDControl:
     def __repr__(self) -> str:
         feedforward = f", gravity_feedforward={self.feedforward.tolist()}" if self.has_feedforward else ""
         return f"PDControl(kp={self.kp}, kd={self.kd}, target={self.target.tolist()}{feedforward})"
+
+
+class PIDControl:
+    """PID control to a target at rest, sampled every dt, with anti-windup by clamping:
+
+        I_k = I_{k-1} + e_k dt,   e_k = theta* - theta_k
+        tau_k = sat(Kp e_k + Ki I_k - Kd thetadot_k),   sat(v) = min(max(v, -tau_max), tau_max)
+
+    When tau_k saturates at a joint and e_k has the sign of the saturated torque (integrating
+    would push it further out), that joint's I_k stays at I_{k-1}: the integral never winds up
+    beyond what the torque can use, and the joint leaves saturation as soon as its error turns.
+    At rest at theta* the integral term is the holding torque, Ki I = G(theta*).
+
+    Args:
+        kp: Kp [N m/rad], > 0. ki: Ki [N m/(rad s)], >= 0. kd: Kd [N m s/rad], >= 0. Scalars or (n,).
+        target: theta* (n,) [rad].
+        dt: the control period [s] (one `torque` call per period), > 0.
+        torque_limit: tau_max [N m], > 0, scalar or (n,); None: no saturation (the sim's effort
+            limits then clamp, unseen by the integrator).
+
+    Attributes:
+        integral: I (n,) [rad s].
+    """
+
+    def __init__(
+        self,
+        kp: float | np.ndarray,
+        ki: float | np.ndarray,
+        kd: float | np.ndarray,
+        target: np.ndarray,
+        dt: float,
+        torque_limit: float | np.ndarray | None = None,
+    ) -> None:
+        self.target = _joint_vector("target", target)
+        n = self.target.size
+        self.kp = _gain("kp", kp, n, allow_zero=False)
+        self.ki = _gain("ki", ki, n, allow_zero=True)
+        self.kd = _gain("kd", kd, n, allow_zero=True)
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"dt must be finite and > 0, got {dt}")
+        self.dt = float(dt)
+        self.torque_limit = None if torque_limit is None else _gain("torque_limit", torque_limit, n, allow_zero=False)
+        self.integral = np.zeros(n)
+
+    def reset(self) -> None:
+        """Forget the integral (a new run)."""
+        self.integral = np.zeros(self.target.size)
+
+    def torque(self, q: np.ndarray, qd: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """tau_k (n,) [N m] at theta = q, thetadot = qd; advances the integral by one dt. t is not used."""
+        error = self.target - q
+        integral = self.integral + error * self.dt
+        tau = self.kp * error + self.ki * integral - self.kd * qd
+        if self.torque_limit is not None:
+            saturated = np.minimum(np.maximum(tau, -self.torque_limit), self.torque_limit)
+            winding = (saturated != tau) & (np.sign(error) == np.sign(tau))
+            if winding.any():
+                integral = np.where(winding, self.integral, integral)
+                tau = np.minimum(
+                    np.maximum(self.kp * error + self.ki * integral - self.kd * qd, -self.torque_limit),
+                    self.torque_limit,
+                )
+            else:
+                tau = saturated
+        self.integral = integral
+        return tau
+
+    def __repr__(self) -> str:
+        return (
+            f"PIDControl(kp={self.kp}, ki={self.ki}, kd={self.kd}, target={self.target.tolist()}, dt={self.dt}, "
+            f"torque_limit={self.torque_limit})"
+        )
 
 
 class ComputedTorqueControl:
