@@ -1,4 +1,6 @@
-"""lqr_controller: joint-level LQR at an equilibrium, on the effort interface (CMU notes 003).
+"""lqr_controller: joint-level LQR at an equilibrium, on the effort interface (CMU notes 003),
+optionally with Spong's swing-up (`swing_up`): energy pumping until the LQR's cost to go falls
+below `switch_threshold`, then the LQR.
 
 Takes `joint_states` (q, qd), publishes `effort_commands` tau = S_a (u* - K (x - x*)), one
 command per state: at the sim's rate, and in lockstep (use_sim_time) exactly once per state, so
@@ -6,7 +8,7 @@ the graph computes what the core loop (`control_core.joint_loop.run_effort_loop`
 K and S come from the linearization at the equilibrium (`equilibrium`, Q, R); a live change of
 them is checked whole (Q, R definite, (A, B) stabilizable, the equilibrium holdable with the
 actuated joints) and refused with the reason, the running regulator kept.
-/diagnostics: the equilibrium, K, the cost to go (x - x*)^T S (x - x*), counters.
+/diagnostics: the equilibrium, K, the cost to go (x - x*)^T S (x - x*), the mode, counters.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from control_core.control.lqr import LqrRegulator
+from control_core.control.swing_up import BALANCE, SpongSwingUp
 from control_core.model.dynamics import RigidBodyDynamics
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import MessageRejected, float_array, time_ns
@@ -63,6 +66,18 @@ PARAMETERS = (
         minimum=0.0,
         maximum=1e6,
     ),
+    ParameterSpec(
+        "swing_up",
+        False,
+        "Swing up first (Spong: collocated partial feedback linearization and energy pumping); the LQR takes "
+        "over where (x - x*)^T S (x - x*) < switch_threshold. Robots with one actuated joint.",
+    ),
+    ParameterSpec("swing_up_k_e", 5.0, "Energy gain k_e of u_e = -k_e (E - E*) qd_a.", minimum=0.0, maximum=1e6),
+    ParameterSpec("swing_up_k_p", 50.0, "k_p [1/s^2] of qdd_a = -k_p e_a - k_d qd_a.", minimum=0.0, maximum=1e6),
+    ParameterSpec("swing_up_k_d", 5.0, "k_d [1/s] of qdd_a = -k_p e_a - k_d qd_a.", minimum=0.0, maximum=1e6),
+    ParameterSpec(
+        "switch_threshold", 1e3, "Cost to go below which the LQR balances (Drake: 1e3).", minimum=0.0, maximum=1e12
+    ),
 )
 
 
@@ -81,7 +96,7 @@ class LqrControllerNode(ConfiguredNode):
         # In lockstep every state is one step, answered once; in wall time only the newest matters.
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
         self.diagnostics = Diagnostics(self, self.report)
-        self.get_logger().info(f"{self.regulator!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+        self.get_logger().info(f"{self.law!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
 
     def configure(self, values: dict[str, Any]) -> None:
         if not hasattr(self, "robot"):
@@ -89,7 +104,19 @@ class LqrControllerNode(ConfiguredNode):
             self.dynamics = RigidBodyDynamics(self.robot)
         equilibrium = values["equilibrium"] or self._named_configuration(UPRIGHT)
         limit = values["torque_limit"] or None
-        self.regulator = LqrRegulator(self.dynamics, np.array(equilibrium), values["Q"], values["R"], limit)
+        regulator = LqrRegulator(self.dynamics, np.array(equilibrium), values["Q"], values["R"], limit)
+        swing_up = None
+        if values["swing_up"]:
+            swing_up = SpongSwingUp(
+                self.dynamics,
+                regulator,
+                values["swing_up_k_e"],
+                values["swing_up_k_p"],
+                values["swing_up_k_d"],
+                values["switch_threshold"],
+            )
+        self.regulator, self.swing_up = regulator, swing_up
+        self.law = regulator if swing_up is None else swing_up
 
     def _named_configuration(self, name: str) -> np.ndarray:
         configurations = self.robot.model.referenceConfigurations
@@ -110,7 +137,7 @@ class LqrControllerNode(ConfiguredNode):
         if self.exact_sync and stamp == self.last_answered_ns:
             return  # the sim repeating a state it already has a command for
         try:
-            tau = self.regulator.torque(q, qd)
+            tau = self.law.torque(q, qd)
             self.last_cost = self.regulator.cost_to_go(q, qd)
         except Exception:  # not the input's fault (it was checked): a bug, reported as one
             self.internal_errors += 1
@@ -131,6 +158,7 @@ class LqrControllerNode(ConfiguredNode):
             "closed_loop_poles": np.round(regulator.gains.poles, 6).tolist(),
             "torque_limit": regulator.torque_limit.tolist(),
             "cost_to_go": "none yet" if self.last_cost is None else f"{self.last_cost:.6g}",
+            "mode": self.mode,
             "cycles": self.cycles,
             "rejected_joint_states": self.rejected_states,
             "internal_errors": self.internal_errors,
@@ -141,8 +169,13 @@ class LqrControllerNode(ConfiguredNode):
         if self.last_cost is None:
             return WARN, "waiting for joint_states", values
         if self.rejected_states:
-            return WARN, f"balancing; {self.rejected_states} joint_states refused", values
-        return OK, "balancing", values
+            return WARN, f"{self.mode}; {self.rejected_states} joint_states refused", values
+        return OK, self.mode, values
+
+    @property
+    def mode(self) -> str:
+        """'balancing' (the LQR acts) or 'swinging up'."""
+        return "swinging up" if self.swing_up is not None and self.swing_up.mode != BALANCE else "balancing"
 
 
 def main(args: list[str] | None = None) -> int:

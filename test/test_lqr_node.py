@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from control_core.control.lqr import LqrRegulator
+from control_core.control.swing_up import BALANCE, SWING_UP, SpongSwingUp
 from control_core.joint_loop import run_effort_loop
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
@@ -27,7 +28,9 @@ Q, R = [10.0, 10.0, 1.0, 1.0], [1.0]
 CYCLES = 5000  # 5 s at dt = 1 ms
 
 
-def test_lockstep_graph_balances_the_acrobot_and_equals_the_core_loop(graph):
+def run_lockstep(graph, start: np.ndarray, cycles: int, **controller_parameters):
+    """robot_sim (acrobot_spong, lockstep, dt 1 ms, one sub-step) and lqr_controller from `start` at
+    rest; returns (q_k, qd_k) for k = 0..cycles and the commands, as the topics carried them."""
     states: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     efforts: list[np.ndarray] = []
     monitor = graph.node("monitor")
@@ -39,30 +42,34 @@ def test_lockstep_graph_balances_the_acrobot_and_equals_the_core_loop(graph):
     )
     monitor.create_subscription(Float64MultiArray, "effort_commands", lambda m: efforts.append(np.array(m.data)), 100)
     sim = graph.add(
-        RobotSimNode, robot="acrobot_spong", mode="lockstep", dt=0.001, substeps=1, initial_positions=START.tolist()
+        RobotSimNode, robot="acrobot_spong", mode="lockstep", dt=0.001, substeps=1, initial_positions=start.tolist()
     )
-    controller = graph.add(LqrControllerNode, use_sim_time=True, robot="acrobot_spong", Q=Q, R=R)
-    graph.spin_until(lambda: sim.sim.steps >= CYCLES, 120, f"{CYCLES} lockstep steps")
-    graph.spin_until(lambda: len(states) > CYCLES and len(efforts) >= CYCLES, 10, "the last messages")
+    controller = graph.add(LqrControllerNode, use_sim_time=True, robot="acrobot_spong", **controller_parameters)
+    graph.spin_until(lambda: sim.sim.steps >= cycles, 120, f"{cycles} lockstep steps")
+    graph.spin_until(lambda: len(states) > cycles and len(efforts) >= cycles, 10, "the last messages")
+    positions = np.array([states[k * sim.sim.dt_ns][0] for k in range(cycles + 1)])
+    velocities = np.array([states[k * sim.sim.dt_ns][1] for k in range(cycles + 1)])
+    return positions, velocities, np.array(efforts[:cycles]), sim, controller
 
+
+def core_run(torque_law, start: np.ndarray, cycles: int):
+    """The same cycles in the core: tau = torque_law(dynamics)(q, qd) on SimulatedRobot's effort interface."""
     robot = RobotModel.shipped("acrobot_spong")
     dynamics = RigidBodyDynamics(robot, substeps=1)
-    core = run_effort_loop(
-        LqrRegulator(dynamics, UPRIGHT, Q, R).torque,
-        SimulatedRobot(robot, 0.001, initial_positions=START, dynamics=dynamics),
-        CYCLES,
-    )
-    dt_ns = sim.sim.dt_ns
-    positions = np.array([states[k * dt_ns][0] for k in range(CYCLES + 1)])
-    velocities = np.array([states[k * dt_ns][1] for k in range(CYCLES + 1)])
+    sim = SimulatedRobot(robot, 0.001, initial_positions=start, dynamics=dynamics)
+    return run_effort_loop(torque_law(dynamics), sim, cycles)
+
+
+def test_lockstep_graph_balances_the_acrobot_and_equals_the_core_loop(graph):
+    positions, velocities, torques, sim, controller = run_lockstep(graph, START, CYCLES, Q=Q, R=R)
+    core = core_run(lambda dynamics: LqrRegulator(dynamics, UPRIGHT, Q, R).torque, START, CYCLES)
     np.testing.assert_allclose(positions, core.positions, rtol=0, atol=1e-9)
     np.testing.assert_allclose(velocities, core.velocities, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(np.array(efforts[:CYCLES]), core.torques, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(torques, core.torques, rtol=0, atol=1e-9)
 
     distance = np.linalg.norm(np.hstack([positions - UPRIGHT, velocities]), axis=1)
     outside = np.flatnonzero(distance >= 1e-4)
     assert outside[-1] < CYCLES, f"|x - x*| at 5 s = {distance[-1]:.3g}"
-    torques = np.array(efforts[:CYCLES])
     assert np.all(torques[:, 0] == 0.0) and sim.sim.passive_torque_commands == 0
     assert np.abs(torques[:, 1]).max() <= 20.0
     print(
@@ -72,12 +79,35 @@ def test_lockstep_graph_balances_the_acrobot_and_equals_the_core_loop(graph):
 
     _, message, values = controller.report()
     assert message == "balancing" and values["cycles"] >= CYCLES
-    np.testing.assert_allclose(values["K"], np.round(core_K(dynamics), 6))
+    expected_K = LqrRegulator(RigidBodyDynamics(RobotModel.shipped("acrobot_spong")), UPRIGHT, Q, R).gains.K
+    np.testing.assert_allclose(values["K"], np.round(expected_K, 6))
     assert float(values["cost_to_go"]) < 1e-6
 
 
-def core_K(dynamics: RigidBodyDynamics) -> np.ndarray:
-    return LqrRegulator(dynamics, UPRIGHT, Q, R).gains.K
+def test_lockstep_swing_up_equals_the_core_loop_through_both_modes(graph):
+    """From rest 0.1 rad off hanging down (the core swings up and balances from there; see
+    test_swing_up.py), the first 3 s: swing-up, the LQR's first catch at 1.88 s, swing-up again."""
+    start, cycles = np.array([-np.pi / 2 + 0.1, -0.1]), 3000
+    positions, velocities, torques, _, controller = run_lockstep(graph, start, cycles, swing_up=True)
+    modes = []
+
+    def recorded_swing_up(dynamics):
+        swing_up = SpongSwingUp(dynamics, LqrRegulator(dynamics, UPRIGHT, Q, R))
+
+        def torque(q, qd):
+            tau = swing_up.torque(q, qd)
+            modes.append(swing_up.mode)
+            return tau
+
+        return torque
+
+    core = core_run(recorded_swing_up, start, cycles)
+    assert {BALANCE, SWING_UP} <= set(modes), f"modes seen in the core: {set(modes)}"
+    np.testing.assert_allclose(positions, core.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(velocities, core.velocities, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(torques, core.torques, rtol=0, atol=1e-9)
+    assert np.all(torques[:, 0] == 0.0) and np.abs(torques[:, 1]).max() <= 20.0
+    assert controller.report()[2]["mode"] == ("balancing" if modes[-1] == BALANCE else "swinging up")
 
 
 @pytest.mark.parametrize(
