@@ -57,5 +57,7 @@ def test_acrobot_spong_swings_up_from_hanging_down_and_stays_balanced_for_10_s()
             break
     assert held_from is not None and sim.time - held_from >= 10.0, f"|x - x*| at {sim.time} s is not below 1e-3"
     assert controller.mode == BALANCE and sim.passive_torque_commands == 0 and largest_torque <= 20.0
-    # measured (dt = 1 ms, one sub-step): within 1e-3 from 18.61 s, held to 28.61 s
+    # measured (dt = 1 ms, one sub-step): within 1e-3 from 18.61 s, held to 28.61 s.
+    # The notes' point-mass acrobot is not in this test: no gain set tried catches it reliably
+    # (its S is nearly singular: the cost to go at 1.6 rad off upright is below that at 0.02 rad).
     print(f"acrobot_spong: |x - x*| < 1e-3 from {held_from:.3f} s (first at {reached:.3f} s), held 10 s")
