@@ -36,6 +36,7 @@ setup(
             "bag_play = graph_tools.recording.bag_play:main",
             "plot_run = graph_tools.plots.plot_run:main",
             "region_of_attraction = graph_tools.plots.region_of_attraction:main",
+            "swing_up_plot = graph_tools.plots.swing_up_plot:main",
             "bag_repair = graph_tools.recording.bag_repair:main",
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",
