@@ -94,7 +94,7 @@ def state_derivatives(
     losses = dynamics.losses(qd)
     ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(dynamics.model, dynamics.data, q, qd, tau - losses)
     minv = np.triu(ddq_dtau) + np.triu(ddq_dtau, 1).T  # pinocchio fills Minv's upper triangle
-    sech = 1.0 / np.cosh(qd / dynamics.friction_velocity)
+    sech = 1.0 / np.cosh(np.minimum(np.abs(qd / dynamics.friction_velocity), 300.0))  # 0 beyond, no overflow
     dlosses = dynamics.damping + dynamics.friction / dynamics.friction_velocity * sech**2
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
