@@ -13,7 +13,6 @@ actuated joints) and refused with the reason, the running regulator kept.
 
 from __future__ import annotations
 
-import dataclasses
 import traceback
 from typing import Any
 
@@ -24,61 +23,10 @@ from std_msgs.msg import Float64MultiArray
 from control_core.control.lqr import LqrRegulator
 from control_core.control.swing_up import BALANCE, SpongSwingUp
 from control_core.model.dynamics import RigidBodyDynamics
+from joint_controllers.parameters import PARAMETERS, SCHEMA, UPRIGHT
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import MessageRejected, float_array, time_ns
-from ros_adapters.node_support import (
-    OK,
-    ROBOT_PARAMETERS,
-    WARN,
-    ConfiguredNode,
-    Diagnostics,
-    ParameterSpec,
-    load_robot,
-    run_node,
-)
-
-#: The named configuration (SRDF group_state) used when `equilibrium` is empty.
-UPRIGHT = "upright"
-
-PARAMETERS = (
-    dataclasses.replace(ROBOT_PARAMETERS[0], default="acrobot_spong"),
-    *ROBOT_PARAMETERS[1:],
-    ParameterSpec(
-        "equilibrium",
-        [],
-        f"q* at rest [rad or m], one value per joint; empty: the robot's '{UPRIGHT}' configuration (SRDF).",
-    ),
-    ParameterSpec(
-        "Q",
-        [10.0, 10.0, 1.0, 1.0],
-        "State weight of x = (q, qd): 2n diagonal values or the (2n)^2 entries row by row; positive semidefinite. "
-        "Default: Drake's acrobot example.",
-    ),
-    ParameterSpec(
-        "R",
-        [1.0],
-        "Input weight of the actuated torques: m diagonal values or the m^2 entries; positive definite.",
-    ),
-    ParameterSpec(
-        "torque_limit",
-        0.0,
-        "|u_i| <= torque_limit [N m] at each actuated joint; 0: the URDF's effort limits.",
-        minimum=0.0,
-        maximum=1e6,
-    ),
-    ParameterSpec(
-        "swing_up",
-        False,
-        "Swing up first (Spong: collocated partial feedback linearization and energy pumping); the LQR takes "
-        "over where (x - x*)^T S (x - x*) < switch_threshold. Robots with one actuated joint.",
-    ),
-    ParameterSpec("swing_up_k_e", 5.0, "Energy gain k_e of u_e = -k_e (E - E*) qd_a.", minimum=0.0, maximum=1e6),
-    ParameterSpec("swing_up_k_p", 50.0, "k_p [1/s^2] of qdd_a = -k_p e_a - k_d qd_a.", minimum=0.0, maximum=1e6),
-    ParameterSpec("swing_up_k_d", 5.0, "k_d [1/s] of qdd_a = -k_p e_a - k_d qd_a.", minimum=0.0, maximum=1e6),
-    ParameterSpec(
-        "switch_threshold", 1e3, "Cost to go below which the LQR balances (Drake: 1e3).", minimum=0.0, maximum=1e12
-    ),
-)
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, load_robot, run_node
 
 
 class LqrControllerNode(ConfiguredNode):
@@ -179,7 +127,7 @@ class LqrControllerNode(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(LqrControllerNode, args)
+    return run_node(LqrControllerNode, args, SCHEMA)
 
 
 if __name__ == "__main__":

@@ -16,14 +16,9 @@ from trajectory_msgs.msg import JointTrajectory
 from control_core.references.joint_reference import JointReference
 from control_core.references.trajectories import JointTrajectory as JointTrajectoryCurve
 from ros_adapters.messages import joint_reference_points_message
-from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec, load_robot, run_node
-from task_publishers.reference_publisher import TIMES_PARAMETER, ReferencePublisherNode, timed_waypoints, vectors
-
-PARAMETERS = (
-    *ROBOT_PARAMETERS,
-    TIMES_PARAMETER,
-    ParameterSpec("positions", [], "q_k [rad or m], n per waypoint, in the robot's joint order."),
-)
+from ros_adapters.node_support import load_robot, run_node
+from task_publishers.parameters import JOINT_TRAJECTORY, JOINT_TRAJECTORY_PARAMETERS
+from task_publishers.reference_publisher import ReferencePublisherNode, timed_waypoints, vectors
 
 
 class JointTrajectoryPublisherNode(ReferencePublisherNode):
@@ -33,21 +28,21 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
     message_type = JointTrajectory
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("joint_trajectory_publisher", PARAMETERS, **kwargs)
+        super().__init__("joint_trajectory_publisher", JOINT_TRAJECTORY_PARAMETERS, **kwargs)
 
     def configure(self, values: dict[str, Any]) -> None:
-        if not hasattr(self, "robot"):
-            self.robot = load_robot(values)
-        configurations = vectors(values["positions"], "positions", self.robot.nq)
-        note = f" (positions holds {self.robot.nq} values per waypoint)"
-        self.trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
+        robot = self.robot if hasattr(self, "robot") else load_robot(values)
+        configurations = vectors(values["positions"], "positions", robot.nq)
+        note = f" (positions holds {robot.nq} values per waypoint)"
+        trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
+        self.robot, self.trajectory = robot, trajectory
 
     def message(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> JointTrajectory:
         return joint_reference_points_message(samples, stamp_ns, self.robot.joint_names)
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(JointTrajectoryPublisherNode, args)
+    return run_node(JointTrajectoryPublisherNode, args, JOINT_TRAJECTORY)
 
 
 if __name__ == "__main__":
