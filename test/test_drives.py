@@ -348,7 +348,11 @@ def test_bad_gain_files_are_refused_naming_the_file(tmp_path, text, message):
 # (f) the shipped parameter files
 
 
-@pytest.mark.parametrize("name", robots.available())
+#: Drives are per-joint motor controllers: robots with a passive joint (the acrobots) have none.
+FULLY_ACTUATED = [name for name in robots.available() if RobotModel.shipped(name).actuated.all()]
+
+
+@pytest.mark.parametrize("name", FULLY_ACTUATED)
 def test_shipped_gain_files_load_with_one_value_per_joint(name):
     robot = RobotModel.shipped(name)
     path = drives_directory() / f"{name}.yaml"
