@@ -3,9 +3,9 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal (default:
-all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together, planning
-about 6 min).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal,
+acrobot_realtime (default: all; the 1 kHz loop and the acrobot record 60 s each, the two bag
+benchmarks take about 35 s together, planning about 6 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -19,6 +19,7 @@ from pathlib import Path
 
 import benchmarks
 from benchmarks import (
+    acrobot_realtime,
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
@@ -43,6 +44,7 @@ BENCHMARKS = {
     "bag_replay_timing": bag_replay_timing,
     "planning": planning,
     "time_optimal": time_optimal,
+    "acrobot_realtime": acrobot_realtime,
 }
 
 

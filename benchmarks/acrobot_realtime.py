@@ -31,6 +31,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized and the processes start
+from benchmarks.report import target
 from graph_tools.processes import Process, ros_args, stop
 
 UPRIGHT = np.array([np.pi / 2, 0.0])
@@ -63,7 +64,7 @@ class Monitor(Node):
             self.torques.append(list(message.data))
 
 
-def run(duration: float, swing_up: bool) -> dict[str, Any]:
+def measure(duration: float, swing_up: bool) -> dict[str, Any]:
     start = [-np.pi / 2 + 0.1, -0.1] if swing_up else (UPRIGHT + 0.05).tolist()
     LOG_DIRECTORY.mkdir(parents=True, exist_ok=True)
     processes = [
@@ -121,12 +122,40 @@ def run(duration: float, swing_up: bool) -> dict[str, Any]:
     }
 
 
+COLUMNS = [
+    ("states", "states"),
+    ("period_median_ms", "period median ms"),
+    ("period_p99_ms", "p99 ms"),
+    ("period_max_ms", "max ms"),
+    ("missed_ticks", "missed (> 1.5 dt)"),
+    ("max_angle_error_rad", "max |theta - theta*| rad"),
+    ("final_distance", "|x - x*| at the end"),
+    ("max_abs_tau_2", "max |tau_2| N m"),
+]
+
+
+def run(duration: float = 60.0) -> dict[str, Any]:
+    """The `python -m benchmarks` section: the balance run (no swing-up)."""
+    result = measure(duration, swing_up=False)
+    return {
+        "title": f"acrobot_spong balanced by lqr_controller in real time at 1 kHz, {duration:.0f} s, 3 processes",
+        "rows": [result],
+        "columns": COLUMNS,
+        "targets": [
+            target("ticks missed", result["missed_ticks"], 0, "", at_most=True),
+            target("largest angle error (stays up)", result["max_angle_error_rad"], np.pi / 2, "rad", at_most=True),
+            target("|x - x*| at the end", result["final_distance"], 1e-3, "", at_most=True),
+        ],
+        "notes": [f"within 1e-3 of upright from {result['within_1e-3_from_s']:.2f} s"],
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0)
     parser.add_argument("--swing-up", action="store_true")
     options = parser.parse_args(argv)
-    for key, value in run(options.duration, options.swing_up).items():
+    for key, value in measure(options.duration, options.swing_up).items():
         print(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
     return 0
 
