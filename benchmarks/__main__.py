@@ -3,9 +3,9 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal,
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
 acrobot_realtime (default: all; the 1 kHz loop and the acrobot record 60 s each, the two bag
-benchmarks take about 35 s together, planning about 6 min).
+benchmarks take about 35 s together, planning about 6 min, fuzz_ros 10-15 minutes).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -23,6 +23,7 @@ from benchmarks import (
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
+    fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
     planning,
@@ -44,6 +45,7 @@ BENCHMARKS = {
     "bag_replay_timing": bag_replay_timing,
     "planning": planning,
     "time_optimal": time_optimal,
+    "fuzz_ros": fuzz_ros,
     "acrobot_realtime": acrobot_realtime,
 }
 

@@ -22,6 +22,7 @@ measured q held, or the braking gravity-holding torque).
 
 from __future__ import annotations
 
+from time import monotonic
 from typing import Any
 
 import numpy as np
@@ -66,6 +67,10 @@ from ros_adapters.node_support import (
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 
+#: In wall time, joint_states that resume after this long a silence (and after more than five
+#: of their own previous intervals) are a new state stream: a restarted sim, a link back up.
+NEW_STREAM_GAP = 0.5  # [s]
+
 
 class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
@@ -84,6 +89,8 @@ class KinematicControllerNode(ConfiguredNode):
         self.phase = "waiting"  # waiting -> tracking <-> converged, logged on change
         self.last_manipulability: float | None = None
         self.last_answered_ns: int | None = None
+        self.last_state_wall: float | None = None  # [s] monotonic, when the last state came
+        self.state_interval = 0.0  # [s] between the last two states
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
         self.last_rejection = ""
@@ -146,7 +153,7 @@ class KinematicControllerNode(ConfiguredNode):
     def _refuse(self, topic: str, reason: str) -> None:
         self.rejected[topic] += 1
         self.last_rejection = f"{topic}: {reason}"
-        self.get_logger().warning(f"{topic} refused: {reason}", throttle_duration_sec=1.0)
+        self.refusal_warnings.warning(f"{topic} refused: {reason}")
 
     def on_joint_states(self, message: JointState) -> None:
         try:
@@ -162,8 +169,26 @@ class KinematicControllerNode(ConfiguredNode):
             if stamp < self.last_answered_ns:
                 self.get_logger().info("sim time went back: a new run; references cleared")
                 self.references.clear()
+                self.start_over()
+        now = monotonic()
+        if not self.exact_sync and self.last_state_wall is not None:
+            silence = now - self.last_state_wall
+            if self.start_positions is not None and silence > max(NEW_STREAM_GAP, 5.0 * self.state_interval):
+                self.get_logger().info(f"joint_states resumed after {silence:.2f} s: a new state stream")
+                self.start_over()
+            else:
+                self.state_interval = silence
+        self.last_state_wall = now
         self.pending_state = (stamp, q, qd)
         self.try_compute()
+
+    def start_over(self) -> None:
+        """A new state stream: no command is built on the old one. The output's integral (position,
+        effort) and a task's start pose (relative offsets) are taken anew from its next state."""
+        self.start_positions = None
+        self.controller = build_controller(self.robot, self.parameter_values, None)  # a fresh output
+        self.last_cycle = None
+        self.phase = "waiting"
 
     def _take_samples(self, source: str, samples: list[tuple[int, object]]) -> None:
         if self.source != source:

@@ -19,11 +19,14 @@ import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -31,6 +34,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from control_core.model.robot_model import RobotModel, RobotModelError
+from ros_adapters.node_logging import RefusalWarnings
 
 if TYPE_CHECKING:
     from ros_adapters.schema import NodeSchema
@@ -152,6 +156,7 @@ class ConfiguredNode(Node):
 
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
+        self.refusal_warnings = RefusalWarnings(self.get_logger())  # each reason once, a repeat every 10 s
         self._specs: dict[str, ParameterSpec] = {}  # filled by _declare
         self.parameter_values: dict[str, Any] = {}
         self._declare(specs)
@@ -304,6 +309,31 @@ class Diagnostics:
         self._publisher.publish(array)
 
 
+def params_file_problem(args: Sequence[str]) -> str | None:
+    """Why a `--params-file` among the ROS arguments cannot be used, or None: checked before
+    rclpy.init, which fails on it with a traceback (and rcl's parser names no line)."""
+    arguments = list(args)
+    if "--ros-args" not in arguments:
+        return None
+    for index in range(arguments.index("--ros-args") + 1, len(arguments)):
+        if arguments[index] != "--params-file":
+            continue
+        if index + 1 == len(arguments):
+            return "--params-file needs the name of a parameters file"
+        path = Path(arguments[index + 1])
+        try:
+            content = yaml.safe_load(path.read_text())
+        except OSError as error:
+            return f"cannot read the parameters file {path}: {error.strerror}"
+        except yaml.YAMLError as error:
+            mark = getattr(error, "problem_mark", None)
+            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            return f"the parameters file {path} is not valid YAML{where}: {getattr(error, 'problem', None) or error}"
+        if not isinstance(content, dict):
+            return f"the parameters file {path} is not a mapping of node names to ros__parameters"
+    return None
+
+
 def help_requested(argv: Sequence[str]) -> bool:
     """True when the user's own arguments (after argv[0], the program, and before --ros-args) hold -h or --help."""
     arguments = list(argv[1:])
@@ -322,10 +352,19 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, sc
     messages get half a second to reach reliable subscribers); one whose work can break
     for good names the exceptions in `fatal_errors`: they are printed in one line, exit 2.
     """
-    if schema is not None and help_requested(sys.argv if args is None else args):
+    argv = sys.argv if args is None else args
+    if schema is not None and help_requested(argv):
         print(schema.help_text())
         return 0
-    rclpy.init(args=args)
+    problem = params_file_problem(argv)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=args)
+    except RCLError as error:  # malformed ROS arguments: rcl's reason, without its source locations
+        print(f"error: {str(error).split(', at /')[0]}", file=sys.stderr)
+        return 2
     try:
         node = node_factory()
     except (ValueError, ParameterException) as error:
