@@ -34,6 +34,7 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <!-- python-control (control==0.10.2, the LQR solver) has no rosdep key: pip install it. -->
   <!-- live_view, bag_view: meshcat from PyPI (pip install meshcat==0.3.2), with the tornado and
        umsgpack (u-msgpack-python) its server imports; no rosdep key -->
   <!-- control_core/planning: OMPL's Python bindings from PyPI (pip install ompl==2.0.1); the

@@ -27,6 +27,7 @@ setup(
         "console_scripts": [
             "robot_sim = robot_sim.node:main",
             "kinematic_controller = kinematic_controller.node:main",
+            "lqr_controller = joint_controllers.lqr_node:main",
             "constant_pose_publisher = task_publishers.constant_pose:main",
             "circle_publisher = task_publishers.circle:main",
             "lemniscate_publisher = task_publishers.lemniscate:main",
@@ -35,6 +36,8 @@ setup(
             "bag_record = graph_tools.recording.bag_record:main",
             "bag_play = graph_tools.recording.bag_play:main",
             "plot_run = graph_tools.plots.plot_run:main",
+            "region_of_attraction = graph_tools.plots.region_of_attraction:main",
+            "swing_up_plot = graph_tools.plots.swing_up_plot:main",
             "bag_repair = graph_tools.recording.bag_repair:main",
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",

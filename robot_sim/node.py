@@ -303,6 +303,8 @@ class RobotSimNode(ConfiguredNode):
             "accepted_commands": counters.accepted,
             "rejected_commands": counters.rejected,
             "clamped_commands": counters.clamped,
+            "passive_joints": ", ".join(self.robot.passive_joints),
+            "passive_torque_commands": self.sim.passive_torque_commands,
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
             "watchdog_trips": self.watchdog_trips,

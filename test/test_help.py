@@ -17,6 +17,7 @@ from processes import executable
 
 from graph_tools.recording.parameters import BAG_PLAY, BAG_RECORD
 from graph_tools.views.parameters import LIVE_VIEW
+from joint_controllers.parameters import SCHEMA as LQR_CONTROLLER
 from kinematic_controller.parameters import SCHEMA as KINEMATIC_CONTROLLER
 from robot_sim.parameters import SCHEMA as ROBOT_SIM
 from task_publishers.parameters import CIRCLE, CONSTANT_POSE, JOINT_TRAJECTORY, LEMNISCATE, WAYPOINTS
@@ -35,6 +36,7 @@ SCHEMAS = {
         BAG_RECORD,
         BAG_PLAY,
         LIVE_VIEW,
+        LQR_CONTROLLER,
     )
 }
 #: The command-line tools (argparse): what their help must name, what they read and write.
@@ -43,6 +45,8 @@ TOOLS = {
     "bag_repair": ("bag", "new", "output"),
     "bag_view": ("bag", "HTML"),
     "cspace_plot": ("world", "PNG"),
+    "region_of_attraction": ("robot", "PNG"),
+    "swing_up_plot": ("robot", "PNG"),
 }
 FORBIDDEN = 97
 NO_ROS = f"""

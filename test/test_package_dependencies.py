@@ -12,7 +12,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The top-level packages setup.py installs (find_packages without test and benchmarks).
-PACKAGES = ("control_core", "ros_adapters", "robot_sim", "kinematic_controller", "task_publishers", "graph_tools")
+PACKAGES = (
+    "control_core",
+    "ros_adapters",
+    "robot_sim",
+    "kinematic_controller",
+    "joint_controllers",
+    "task_publishers",
+    "graph_tools",
+)
 
 #: Import name -> rosdep key (None: from PyPI only, no rosdep key; package.xml says so in a comment).
 ROSDEP_KEYS: dict[str, str | None] = {
@@ -38,6 +46,8 @@ ROSDEP_KEYS: dict[str, str | None] = {
     "meshcat": None,
     "tornado": None,
     "umsgpack": None,
+    # the acrobot's LQR (control_core/control/lqr.py): python-control, `pip install control==0.10.2`.
+    "control": None,
 }
 
 
