@@ -31,6 +31,7 @@ setup(
             "lemniscate_publisher = task_publishers.lemniscate:main",
             "waypoints_publisher = task_publishers.waypoints:main",
             "joint_trajectory_publisher = task_publishers.joint_trajectory:main",
+            "joint_trajectory_controller = joint_controllers.trajectory_server:main",
             "bag_record = graph_tools.recording.bag_record:main",
             "bag_play = graph_tools.recording.bag_play:main",
             "plot_run = graph_tools.plots.plot_run:main",

@@ -1,0 +1,44 @@
+"""Conversions between trajectory_msgs / control_msgs and the ground's trajectory types."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from control_core.control.trajectory_tolerances import JointTolerance
+from control_core.references.trajectory_goal import TrajectoryPoint
+from ros_adapters.messages import time_ns
+
+
+def trajectory_points(message: JointTrajectory) -> list[TrajectoryPoint]:
+    """The message's points with time_from_start in ns (values checked later, by `plan`)."""
+    return [
+        TrajectoryPoint(
+            time_ns(point.time_from_start),
+            list(point.positions),
+            list(point.velocities),
+            list(point.accelerations),
+        )
+        for point in message.points
+    ]
+
+
+def joint_tolerances(tolerances: Sequence[object]) -> list[JointTolerance]:
+    """control_msgs/JointTolerance[] as the ground's JointTolerance (acceleration is not checked)."""
+    return [JointTolerance(t.name, float(t.position), float(t.velocity)) for t in tolerances]
+
+
+def fill_point(
+    point: JointTrajectoryPoint,
+    positions: np.ndarray,
+    velocities: np.ndarray | None = None,
+    accelerations: np.ndarray | None = None,
+    effort: np.ndarray | None = None,
+) -> None:
+    """Set a JointTrajectoryPoint's fields in place (an absent one stays empty)."""
+    point.positions = positions.tolist()
+    point.velocities = [] if velocities is None else velocities.tolist()
+    point.accelerations = [] if accelerations is None else accelerations.tolist()
+    point.effort = [] if effort is None else effort.tolist()

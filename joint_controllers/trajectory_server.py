@@ -1,0 +1,303 @@
+"""joint_trajectory_controller: a FollowJointTrajectory server with joint_trajectory_controller's semantics.
+
+What MoveIt (or any trajectory sender) drives a ros2_control arm through, in front of robot_sim:
+- action `~/follow_joint_trajectory` (control_msgs/action/FollowJointTrajectory): a goal with the
+  joints in any order (a subset with `allow_partial_joints_goal`); interpolated from the robot's
+  state now through its points (`control_core.references.trajectory_goal`, `joint_splines`);
+  checked against the path and goal tolerances each cycle (`trajectory_tolerances`); feedback
+  (desired, actual, error) at `action_monitor_rate`. A new goal preempts the running one (aborted,
+  INVALID_GOAL, as JTC reports it); a cancel stops the robot at constant deceleration within
+  `stop_duration` (CANCELED). A goal that cannot run is accepted and aborted at once with its
+  error code (INVALID_GOAL, INVALID_JOINTS, OLD_HEADER_TIMESTAMP) and a one-line error_string,
+  so a client learns why; nothing else changes.
+- topic `~/joint_trajectory` (trajectory_msgs/JointTrajectory): the same trajectory without
+  monitoring; it replaces the running one (a running goal is aborted).
+- `~/controller_state` (control_msgs/msg/JointTrajectoryControllerState): reference, feedback,
+  error and output, one per joint state.
+Each `joint_states` message is one control cycle: one command on `position_commands`,
+`velocity_commands` or `effort_commands` (`command_interfaces`), stamped by the state, so in
+lockstep (use_sim_time) the sim steps once per cycle and a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from control_msgs.action import FollowJointTrajectory
+from control_msgs.msg import JointTrajectoryControllerState
+from rclpy.action import ActionServer, CancelResponse
+from rclpy.action.server import ServerGoalHandle
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from control_core.control.trajectory_following import TrajectoryFollowing
+from control_core.control.trajectory_tolerances import GoalMonitor, SegmentTolerances
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.references.joint_reference import JointReference
+from control_core.references.joint_splines import JointSpline
+from control_core.references.trajectory_goal import ControlledJoints, GoalError, GoalRefused, plan
+from control_core.time import seconds
+from joint_controllers.trajectory_messages import fill_point, joint_tolerances, trajectory_points
+from joint_controllers.trajectory_server_parameters import (
+    COMMAND_INTERFACES,
+    DEFAULT_GAINS,
+    PARAMETERS,
+    joint_parameters,
+)
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import MessageRejected, float_array, time_msg, time_ns
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, load_robot, run_node
+
+Result = FollowJointTrajectory.Result
+PREEMPTED = "Current goal cancelled due to new incoming action."  # JTC's words
+
+
+@dataclass
+class ActiveGoal:
+    """The goal being executed: its handle, its monitor, and the future its execute callback awaits."""
+
+    handle: ServerGoalHandle
+    monitor: GoalMonitor
+    done: Future
+    last_feedback_ns: int
+
+
+class TrajectoryServerNode(ConfiguredNode):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("joint_trajectory_controller", PARAMETERS, **kwargs)
+        self.order = JointOrder(self.robot.joint_names)
+        self.state: tuple[int, np.ndarray, np.ndarray] | None = None  # (t [ns], q, qd) of the latest joint_states
+        self.spline: JointSpline | None = None
+        self.active: ActiveGoal | None = None
+        self.counts = {"goals": 0, "succeeded": 0, "aborted": 0, "canceled": 0, "refused": 0, "topic": 0}
+        self.last_refusal = ""
+        self.internal_errors = 0
+        interface = self.interface
+        self.command_publisher = self.create_publisher(Float64MultiArray, f"{interface}_commands", 10)
+        self.state_publisher = self.create_publisher(JointTrajectoryControllerState, "~/controller_state", 10)
+        self.state_message = JointTrajectoryControllerState(joint_names=self.joints.names, speed_scaling_factor=1.0)
+        self.feedback_message = FollowJointTrajectory.Feedback(joint_names=self.joints.names)
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10)
+        self.create_subscription(JointTrajectory, "~/joint_trajectory", self.on_trajectory, 10)
+        self.action_server = ActionServer(
+            self,
+            FollowJointTrajectory,
+            "~/follow_joint_trajectory",
+            execute_callback=self.execute,
+            cancel_callback=lambda goal_handle: CancelResponse.ACCEPT,
+        )
+        self.diagnostics = Diagnostics(self, self.report)
+        self.get_logger().info(
+            f"{self.robot.name}: joints {self.joints.names} on the {interface} interface; "
+            f"action {self.action_server_name}"
+        )
+
+    @property
+    def action_server_name(self) -> str:
+        return f"{self.get_fully_qualified_name()}/follow_joint_trajectory"
+
+    # Parameters -----------------------------------------------------------------------
+    def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
+        self.robot = load_robot(values)  # read-only: loaded once
+        interface = values["command_interfaces"][0] if values["command_interfaces"] else ""
+        return joint_parameters(values["joints"] or self.robot.joint_names, interface)
+
+    def configure(self, values: dict[str, Any]) -> None:
+        robot = self.robot
+        interfaces = values["command_interfaces"]
+        if len(interfaces) != 1 or interfaces[0] not in COMMAND_INTERFACES:
+            raise ValueError(f"command_interfaces must be one of {list(COMMAND_INTERFACES)} alone, got {interfaces}")
+        names = values["joints"] or robot.joint_names
+        unknown = [name for name in names if name not in robot.joint_names]
+        if unknown or len(set(names)) != len(names):
+            raise ValueError(f"joints must name distinct joints of {robot.joint_names}, got {names}")
+        indices = [robot.joint_names.index(name) for name in names]
+        # Joints outside `joints` hold their positions with the interface's default gains.
+        p, d = DEFAULT_GAINS[interfaces[0]]
+        kp = np.array([values.get(f"gains.{name}.p", p) for name in robot.joint_names])
+        kd = np.array([values.get(f"gains.{name}.d", d) for name in robot.joint_names])
+        if interfaces[0] == "effort" and not hasattr(self, "dynamics"):
+            self.dynamics = RigidBodyDynamics(robot)
+        follower = TrajectoryFollowing(interfaces[0], kp, kd, getattr(self, "dynamics", None))
+        tolerances = SegmentTolerances.defaults(
+            [values[f"constraints.{name}.trajectory"] for name in names],
+            [values[f"constraints.{name}.goal"] for name in names],
+            values["constraints.stopped_velocity_tolerance"],
+            values["constraints.goal_time"],
+        )
+        # Everything built: take it.
+        self.interface = interfaces[0]
+        self.joints = ControlledJoints(
+            robot.joint_names, list(names), robot.lower, robot.upper, values["allow_partial_joints_goal"]
+        )
+        self.indices = indices
+        self.follower = follower
+        self.default_tolerances = tolerances
+        self.feedback_period_ns = round(1e9 / values["action_monitor_rate"])
+        self.stop_duration_ns = round(values["stop_duration"] * 1e9)
+
+    # The control cycle ----------------------------------------------------------------
+    def on_joint_states(self, message: JointState) -> None:
+        try:
+            q, qd = self.order.positions(message), self.order.velocities(message)
+        except MessageRejected as error:
+            self.refuse("joint_states", str(error))
+            return
+        now = time_ns(message.header.stamp)
+        self.state = (now, q, qd)
+        if self.spline is None:
+            self.spline = JointSpline.hold(now, q)
+        try:
+            reference = self.spline.sample(now)
+            command = self.follower.command(reference, q, qd)
+        except Exception:  # a bug, not the input: say where, and hold the robot for this cycle
+            self.internal_errors += 1
+            self.get_logger().error(f"internal error, holding the robot:\n{traceback.format_exc()}")
+            self.spline = JointSpline.hold(now, q)
+            reference = self.spline.sample(now)
+            command = self.follower.command(reference, q, qd)
+        self.command_publisher.publish(float_array(command))
+        self.publish_state(now, reference, q, qd, command)
+        if self.active is not None:
+            self.supervise(now, reference, q, qd)
+
+    def publish_state(
+        self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray, command: np.ndarray
+    ) -> None:
+        i, message = self.indices, self.state_message
+        message.header.stamp = time_msg(now)
+        fill_point(message.reference, reference.positions[i], reference.velocities[i], reference.accelerations[i])
+        fill_point(message.feedback, q[i], qd[i])
+        fill_point(message.error, reference.positions[i] - q[i], reference.velocities[i] - qd[i])
+        output = command[i]
+        if self.interface == "position":
+            fill_point(message.output, output)
+        elif self.interface == "velocity":
+            fill_point(message.output, np.zeros(0), output)
+        else:
+            fill_point(message.output, np.zeros(0), effort=output)
+        self.state_publisher.publish(message)
+
+    def supervise(self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
+        """Cancel, the tolerances' outcome, feedback: one goal's part of a cycle."""
+        active = self.active
+        if active.handle.is_cancel_requested:
+            self.spline = JointSpline.stop(now, q, qd, self.stop_duration_ns)
+            self.finish("canceled", Result.SUCCESSFUL, "canceled: the robot stops within stop_duration")
+            return
+        outcome = active.monitor.check(now, reference, q, qd)
+        if outcome is None:
+            if now - active.last_feedback_ns >= self.feedback_period_ns:
+                active.last_feedback_ns = now
+                self.publish_feedback(now, reference, q, qd)
+            return
+        if outcome.error is None:
+            self.finish("succeeded", Result.SUCCESSFUL, "")
+            return
+        if outcome.error is GoalError.PATH_TOLERANCE_VIOLATED:
+            self.spline = JointSpline.stop(now, q, qd, self.stop_duration_ns)
+        self.finish("aborted", getattr(Result, outcome.error.value), outcome.message)
+
+    def publish_feedback(self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
+        i, feedback = self.indices, self.feedback_message
+        feedback.header.stamp = time_msg(now)
+        fill_point(feedback.desired, reference.positions[i], reference.velocities[i], reference.accelerations[i])
+        fill_point(feedback.actual, q[i], qd[i])
+        fill_point(feedback.error, reference.positions[i] - q[i], reference.velocities[i] - qd[i])
+        self.active.handle.publish_feedback(feedback)
+
+    def finish(self, ending: str, code: int, reason: str) -> None:
+        """End the active goal: `ending` is succeeded, aborted or canceled; its result carries code and reason."""
+        active, self.active = self.active, None
+        getattr(active.handle, {"succeeded": "succeed", "aborted": "abort", "canceled": "canceled"}[ending])()
+        self.counts[ending] += 1
+        if reason:
+            log = self.get_logger().info if ending == "canceled" else self.get_logger().warning
+            log(f"goal {ending}: {reason}")
+        active.done.set_result(Result(error_code=code, error_string=reason))
+
+    # Trajectories in ------------------------------------------------------------------
+    def planned(self, message: JointTrajectory) -> JointSpline:
+        """The spline for a trajectory message from the state now, or GoalRefused."""
+        if self.state is None:
+            raise GoalRefused(GoalError.INVALID_GOAL, "no joint_states received yet: the robot's state is unknown")
+        now, q, qd = self.state
+        state = JointReference(q, qd, np.zeros_like(q))
+        hold = self.spline.sample(now).positions
+        return plan(
+            list(message.joint_names),
+            time_ns(message.header.stamp),
+            trajectory_points(message),
+            self.joints,
+            now,
+            state,
+            hold,
+        )
+
+    async def execute(self, goal_handle: ServerGoalHandle) -> Result:
+        """An accepted goal: started, or aborted at once with the reason it cannot run."""
+        self.counts["goals"] += 1
+        goal = goal_handle.request
+        try:
+            spline = self.planned(goal.trajectory)
+            tolerances = self.default_tolerances.for_goal(
+                self.joints.names,
+                joint_tolerances(goal.path_tolerance),
+                joint_tolerances(goal.goal_tolerance),
+                seconds(time_ns(goal.goal_time_tolerance)),
+            )
+        except GoalRefused as refusal:
+            self.refuse("goal", f"{refusal.code.value}: {refusal}")
+            goal_handle.abort()
+            return Result(error_code=getattr(Result, refusal.code.value), error_string=str(refusal))
+        if self.active is not None:
+            self.finish("aborted", Result.INVALID_GOAL, PREEMPTED)
+        self.spline = spline
+        done = Future()
+        self.active = ActiveGoal(
+            goal_handle, GoalMonitor(spline, tolerances, self.joints.names, self.indices), done, -(2**62)
+        )
+        return await done
+
+    def on_trajectory(self, message: JointTrajectory) -> None:
+        try:
+            spline = self.planned(message)
+        except GoalRefused as refusal:
+            self.refuse("~/joint_trajectory", f"{refusal.code.value}: {refusal}")
+            return
+        if self.active is not None:
+            self.finish("aborted", Result.INVALID_GOAL, "replaced by a trajectory on ~/joint_trajectory")
+        self.counts["topic"] += 1
+        self.spline = spline
+
+    def refuse(self, source: str, reason: str) -> None:
+        self.counts["refused"] += 1
+        self.last_refusal = f"{source}: {reason}"
+        self.get_logger().warning(f"{source} refused: {reason}", throttle_duration_sec=1.0)
+
+    def report(self) -> tuple[int, str, dict[str, Any]]:
+        values: dict[str, Any] = {
+            "command_interface": self.interface,
+            "joints": self.joints.names,
+            "active_goal": self.active is not None,
+            **self.counts,
+            "last_refusal": self.last_refusal,
+            "internal_errors": self.internal_errors,
+        }
+        if self.state is None:
+            return WARN, "stale input: no joint_states yet", values
+        state = "executing a goal" if self.active is not None else "holding or following a topic trajectory"
+        return OK, f"{self.interface} interface, {state}", values
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(TrajectoryServerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
