@@ -8,6 +8,7 @@ import numpy as np
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from control_core.control.trajectory_tolerances import JointTolerance
+from control_core.references.joint_reference import JointReference
 from control_core.references.trajectory_goal import TrajectoryPoint
 from ros_adapters.messages import time_ns
 
@@ -42,3 +43,17 @@ def fill_point(
     point.velocities = [] if velocities is None else velocities.tolist()
     point.accelerations = [] if accelerations is None else accelerations.tolist()
     point.effort = [] if effort is None else effort.tolist()
+
+
+def fill_tracking(
+    desired: JointTrajectoryPoint,
+    actual: JointTrajectoryPoint,
+    error: JointTrajectoryPoint,
+    reference: JointReference,
+    q: np.ndarray,
+    qd: np.ndarray,
+) -> None:
+    """desired = (q_d, dq_d/dt, d2q_d/dt2), actual = (q, dq/dt), error = desired - actual, in place."""
+    fill_point(desired, reference.positions, reference.velocities, reference.accelerations)
+    fill_point(actual, q, qd)
+    fill_point(error, reference.positions - q, reference.velocities - qd)

@@ -42,7 +42,7 @@ from control_core.references.joint_reference import JointReference
 from control_core.references.joint_splines import JointSpline
 from control_core.references.trajectory_goal import ControlledJoints, GoalError, GoalRefused, plan
 from control_core.time import seconds
-from joint_controllers.trajectory_messages import fill_point, joint_tolerances, trajectory_points
+from joint_controllers.trajectory_messages import fill_point, fill_tracking, joint_tolerances, trajectory_points
 from joint_controllers.trajectory_server_parameters import (
     COMMAND_INTERFACES,
     DEFAULT_GAINS,
@@ -171,9 +171,7 @@ class TrajectoryServerNode(ConfiguredNode):
     ) -> None:
         i, message = self.indices, self.state_message
         message.header.stamp = time_msg(now)
-        fill_point(message.reference, reference.positions[i], reference.velocities[i], reference.accelerations[i])
-        fill_point(message.feedback, q[i], qd[i])
-        fill_point(message.error, reference.positions[i] - q[i], reference.velocities[i] - qd[i])
+        fill_tracking(message.reference, message.feedback, message.error, self.controlled(reference), q[i], qd[i])
         output = command[i]
         if self.interface == "position":
             fill_point(message.output, output)
@@ -206,10 +204,13 @@ class TrajectoryServerNode(ConfiguredNode):
     def publish_feedback(self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
         i, feedback = self.indices, self.feedback_message
         feedback.header.stamp = time_msg(now)
-        fill_point(feedback.desired, reference.positions[i], reference.velocities[i], reference.accelerations[i])
-        fill_point(feedback.actual, q[i], qd[i])
-        fill_point(feedback.error, reference.positions[i] - q[i], reference.velocities[i] - qd[i])
+        fill_tracking(feedback.desired, feedback.actual, feedback.error, self.controlled(reference), q[i], qd[i])
         self.active.handle.publish_feedback(feedback)
+
+    def controlled(self, reference: JointReference) -> JointReference:
+        """The reference of the controller's joints alone (in the order of `joints`)."""
+        i = self.indices
+        return JointReference(reference.positions[i], reference.velocities[i], reference.accelerations[i])
 
     def finish(self, ending: str, code: int, reason: str) -> None:
         """End the active goal: `ending` is succeeded, aborted or canceled; its result carries code and reason."""
@@ -259,9 +260,9 @@ class TrajectoryServerNode(ConfiguredNode):
             self.finish("aborted", Result.INVALID_GOAL, PREEMPTED)
         self.spline = spline
         done = Future()
-        self.active = ActiveGoal(
-            goal_handle, GoalMonitor(spline, tolerances, self.joints.names, self.indices), done, -(2**62)
-        )
+        monitor = GoalMonitor(spline, tolerances, self.joints.names, self.indices)
+        # The first feedback goes with the first cycle.
+        self.active = ActiveGoal(goal_handle, monitor, done, self.state[0] - self.feedback_period_ns)
         return await done
 
     def on_trajectory(self, message: JointTrajectory) -> None:

@@ -16,6 +16,7 @@ import pytest
 from action_msgs.msg import GoalStatus
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
+from rclpy.parameter import Parameter
 from scipy.interpolate import CubicHermiteSpline
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -25,7 +26,7 @@ from control_core.model.robot_model import RobotModel
 from ros_adapters.messages import time_msg, time_ns
 
 FollowJointTrajectory = pytest.importorskip("control_msgs.action").FollowJointTrajectory
-from control_msgs.msg import JointTolerance  # noqa: E402
+from control_msgs.msg import JointTolerance, JointTrajectoryControllerState  # noqa: E402
 
 from joint_controllers.trajectory_server import TrajectoryServerNode  # noqa: E402
 from robot_sim.node import RobotSimNode  # noqa: E402
@@ -34,7 +35,7 @@ Result = FollowJointTrajectory.Result
 NS = 1_000_000_000
 ACTION = "/joint_trajectory_controller/follow_joint_trajectory"
 WAIT = 60.0  # every wait's bound [s of wall time]; the machine may be loaded
-START_DELAY = 0.5  # [s of sim time] between the latest state a test saw and its goal's start
+START_DELAY = 2.0  # [s of sim time] from the latest state a test saw to its goal's start (the goal arrives before)
 #: |q - q_d(t)| bound while tracking [rad]: the velocity interface's Euler step leaves ~dt |qdd| / (2 K_p).
 TRACKING_TOLERANCE = {"velocity": 2e-3, "position": 1e-9, "effort": 2e-3}
 #: (the position interface: exact, one step late; effort: computed torque on the exact model, K_p 400, K_d 40)
@@ -186,19 +187,27 @@ def two_link_urdf(effort_limit: float) -> str:
 
 
 @pytest.mark.parametrize(
-    ("effort_limit", "error_code"), [(100.0, Result.SUCCESSFUL), (40.0, Result.PATH_TOLERANCE_VIOLATED)]
+    ("effort_limit", "path_tolerance", "error_code"),
+    [
+        (100.0, 0.05, Result.SUCCESSFUL),
+        (40.0, 0.05, Result.PATH_TOLERANCE_VIOLATED),
+        (40.0, -1.0, Result.GOAL_TOLERANCE_VIOLATED),  # -1 removes the path check (and the default): late
+    ],
 )
-def test_a_swing_the_weakened_motors_cannot_follow_violates_its_path_tolerance(graph, effort_limit, error_code):
+def test_a_swing_the_weakened_motors_cannot_follow_violates_its_tolerances(
+    graph, effort_limit, path_tolerance, error_code
+):
     """A 0.7 s swing needs up to 66 N m at joint 1 (inverse dynamics of the cubic): the URDF's 100 N m
     follow it; 40 N m hold the arm against gravity (28 N m) but fall behind."""
     home = RobotModel.shipped("two_link_planar").initial_positions.tolist()
     sim = {"robot_description": two_link_urdf(effort_limit), "initial_positions": home}
-    rig = Rig(graph, "two_link_planar", "effort", sim=sim)
+    rig = Rig(graph, "two_link_planar", "effort", sim=sim, **{"constraints.joint_1.trajectory": 0.01})
     q0 = rig.states[rig.latest_ns][0]  # MoveIt's first point: the current state
     np.testing.assert_allclose(q0, home, atol=1e-9)  # held by computed torque against gravity
     target = q0 + np.array([0.8, -0.4])
     goal = moveit_goal(rig.model.joint_names, [0.0, 0.7], np.array([q0, target]), np.zeros((2, 2)))
-    goal.path_tolerance = [JointTolerance(name=name, position=0.05) for name in rig.model.joint_names]
+    goal.path_tolerance = [JointTolerance(name=name, position=path_tolerance) for name in rig.model.joint_names]
+    goal.goal_time_tolerance = _duration(0.1)
     response = rig.run(goal)
     result = response.result
     assert result.error_code == error_code, result.error_string
@@ -207,7 +216,10 @@ def test_a_swing_the_weakened_motors_cannot_follow_violates_its_path_tolerance(g
         assert response.status == GoalStatus.STATUS_SUCCEEDED
         return
     assert response.status == GoalStatus.STATUS_ABORTED
-    print(f"path violation with {effort_limit} N m: {result.error_string}")
+    print(f"{effort_limit} N m: {result.error_string}")
+    if error_code == Result.GOAL_TOLERANCE_VIOLATED:
+        assert result.error_string.startswith("0.1") and "after the trajectory's end" in result.error_string
+        return
     error = float(re.search(r"position error (-?[0-9.]+) exceeds the tolerance 0.05", result.error_string)[1])
     assert 0.05 < abs(error) < 0.07, "the violation is caught in the cycle it happens"
 
@@ -343,3 +355,24 @@ def test_a_trajectory_on_the_topic_replaces_the_running_goal(graph):
     replaced_at = rig.latest_ns
     graph.spin_until(lambda: rig.latest_ns > replaced_at + NS, WAIT, "a second on the topic's trajectory")
     assert np.max(np.abs(rig.sim.sim.q - target)) < 1e-6
+
+
+def test_the_controller_state_says_reference_feedback_error_and_output_and_a_bad_parameter_is_refused(graph):
+    rig = Rig(graph, "two_link_planar", "velocity")
+    states: list = []
+    graph.node("state_listener").create_subscription(
+        JointTrajectoryControllerState, "/joint_trajectory_controller/controller_state", states.append, 10
+    )
+    graph.spin_until(lambda: len(states) > 3, WAIT, "controller_state messages")
+    state = states[-1]
+    assert list(state.joint_names) == rig.model.joint_names
+    np.testing.assert_allclose(state.reference.positions, rig.model.initial_positions, atol=1e-12)
+    np.testing.assert_allclose(np.array(state.reference.positions) - state.feedback.positions, state.error.positions)
+    assert len(state.output.velocities) == 2 and not state.output.positions
+    before = dict(rig.server.parameter_values)
+    refused = rig.server.set_parameters([Parameter("command_interfaces", value=["effort"])])
+    assert not refused[0].successful and rig.server.parameter_values == before
+    refused = rig.server.set_parameters([Parameter("constraints.goal_time", value=-1.0)])
+    assert not refused[0].successful and "constraints.goal_time" in refused[0].reason
+    taken = rig.server.set_parameters([Parameter("constraints.joint_1.goal", value=0.002)])
+    assert taken[0].successful and rig.server.default_tolerances.goal.position[0] == 0.002
