@@ -17,7 +17,7 @@ from action_msgs.msg import GoalStatus
 from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
-from scipy.interpolate import CubicHermiteSpline
+from scipy.interpolate import BPoly, CubicHermiteSpline
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -134,22 +134,42 @@ def test_a_trajectory_from_the_current_state_is_tracked_kr5_position(graph):
     check_tracking(graph, "kuka_kr5", "position")
 
 
-def check_tracking(graph, robot: str, interface: str) -> np.ndarray:
+def test_a_trajectory_with_accelerations_is_followed_as_a_quintic_kr5_velocity(graph):
+    """The quintic and the cubic through these points differ by up to 12 mrad, six times the tolerance."""
+    check_tracking(graph, "kuka_kr5", "velocity", with_accelerations=True)
+
+
+def check_tracking(graph, robot: str, interface: str, with_accelerations: bool = False) -> None:
+    """SUCCESSFUL, q(t) within TRACKING_TOLERANCE of scipy's spline through the goal's points, the end within
+    GOAL_TOLERANCE; cubic Hermite (CubicHermiteSpline) or, with accelerations, quintic (BPoly)."""
     rig = Rig(graph, robot, interface)
     times, positions, velocities = waypoints(rig.model)
     start_ns = rig.latest_ns + round(START_DELAY * NS)
+    goal = moveit_goal(rig.model.joint_names, times, positions, velocities, start_ns)
+    if with_accelerations:
+        accelerations = np.gradient(velocities, times, axis=0)
+        accelerations[[0, -1]] = 0.0
+        for point, values in zip(goal.trajectory.points, accelerations, strict=True):
+            point.accelerations = values.tolist()
+        derivatives = np.stack([positions, velocities, accelerations], axis=-1)  # (points, joints, 3)
+        joints = [BPoly.from_derivatives(times, derivatives[:, j]) for j in range(rig.model.nq)]
+
+        def expected(t):
+            return np.stack([spline(t) for spline in joints], axis=-1)
+    else:
+        expected = CubicHermiteSpline(times, positions, velocities)
     feedback: list = []
-    response = rig.run(moveit_goal(rig.model.joint_names, times, positions, velocities, start_ns), feedback)
+    response = rig.run(goal, feedback)
     assert (response.status, response.result.error_code) == (GoalStatus.STATUS_SUCCEEDED, Result.SUCCESSFUL), (
         response.result.error_string
     )
     elapsed, q = rig.positions_after(start_ns)
-    expected = CubicHermiteSpline(times, positions, velocities)
     during = elapsed <= times[-1]
     # A position command sampled at t_k is where the sim is at t_k + dt: one step behind.
     lag = rig.sim.sim.dt if interface == "position" else 0.0
     error = np.max(np.abs(q[during] - expected(np.maximum(elapsed[during] - lag, 0.0))))
-    print(f"{robot} {interface}: max |q - q_d(t)| = {error:.3g} rad over {times[-1]} s")
+    spline = "quintic" if with_accelerations else "cubic"
+    print(f"{robot} {interface} {spline}: max |q - q_d(t)| = {error:.3g} rad over {times[-1]} s")
     assert error < TRACKING_TOLERANCE[interface], f"tracking error {error:.3g} rad on the {interface} interface"
     assert np.max(np.abs(q[-1] - positions[-1])) <= GOAL_TOLERANCE
     assert feedback and list(feedback[-1].feedback.joint_names) == rig.model.joint_names
@@ -157,7 +177,6 @@ def check_tracking(graph, robot: str, interface: str) -> np.ndarray:
     np.testing.assert_allclose(
         np.array(last.desired.positions) - last.actual.positions, last.error.positions, atol=1e-12
     )
-    return q
 
 
 def test_a_goal_with_the_joints_reordered_moves_the_robot_exactly_as_in_order():
