@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from action_msgs.msg import GoalStatus
 from builtin_interfaces.msg import Duration
+from processes import logs, ros_args, running
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from scipy.interpolate import BPoly, CubicHermiteSpline
@@ -395,3 +397,61 @@ def test_the_controller_state_says_reference_feedback_error_and_output_and_a_bad
     assert not refused[0].successful and "constraints.goal_time" in refused[0].reason
     taken = rig.server.set_parameters([Parameter("constraints.joint_1.goal", value=0.002)])
     assert taken[0].successful and rig.server.default_tolerances.goal.position[0] == 0.002
+
+
+CONFIG_FILE = Path(__file__).resolve().parents[1] / "config" / "joint_trajectory_controller.yaml"
+
+
+def flattened(tree: dict, prefix: str = "") -> dict:
+    """A ros__parameters tree as ROS 2 names its parameters: nested keys joined by dots."""
+    flat = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        flat |= flattened(value, f"{name}.") if isinstance(value, dict) else {name: value}
+    return flat
+
+
+def test_the_shipped_parameter_file_loads_with_jtcs_nested_names(graph):
+    expected = flattened(yaml.safe_load(CONFIG_FILE.read_text())["joint_trajectory_controller"]["ros__parameters"])
+    node = TrajectoryServerNode(context=graph.context, cli_args=["--ros-args", "--params-file", str(CONFIG_FILE)])
+    graph.nodes.append(node)
+    assert "constraints.joint_a3.trajectory" in expected and "gains.joint_a6.p" in expected
+    for name, value in expected.items():
+        assert node.get_parameter(name).value == pytest.approx(value), name
+        assert node.describe_parameter(name).description, f"{name} has no description"
+    np.testing.assert_array_equal(node.default_tolerances.path.position, np.full(6, 0.05))
+
+
+@pytest.mark.process
+def test_the_executables_in_real_time_follow_a_goal_from_an_action_client(graph, tmp_path):
+    """robot_sim (realtime, 100 Hz) and joint_trajectory_controller (the shipped YAML) as processes."""
+    model = RobotModel.shipped("kuka_kr5")
+    states: dict[int, np.ndarray] = {}
+    client_node = graph.node("realtime_client")
+    client_node.create_subscription(
+        JointState, "joint_states", lambda m: states.setdefault(time_ns(m.header.stamp), np.array(m.position)), 1000
+    )
+    client = ActionClient(client_node, FollowJointTrajectory, ACTION)
+    commands = {
+        "robot_sim": ros_args(mode="realtime", publish_tf=False),
+        "joint_trajectory_controller": ["--ros-args", "--params-file", str(CONFIG_FILE)],
+    }
+    with running(commands, tmp_path):
+        try:
+            graph.spin_until(lambda: client.server_is_ready() and states, WAIT, f"{ACTION} and joint_states")
+        except AssertionError as failure:
+            raise AssertionError(f"{failure}\n{logs(tmp_path)}") from None
+        times, positions, velocities = waypoints(model)
+        start_ns = max(states) + round(0.5 * NS)  # wall time: the sim stamps its states with it
+        sent = client.send_goal_async(moveit_goal(model.joint_names, times, positions, velocities, start_ns))
+        graph.spin_until(sent.done, WAIT, "the goal's acceptance")
+        got = sent.result().get_result_async()
+        graph.spin_until(got.done, WAIT, f"the goal's result\n{logs(tmp_path)}")
+    result = got.result().result
+    assert result.error_code == Result.SUCCESSFUL, f"{result.error_string}\n{logs(tmp_path)}"
+    stamps = np.array(sorted(s for s in states if start_ns <= s <= start_ns + round(times[-1] * NS)))
+    q = np.array([states[s] for s in stamps])
+    error = np.max(np.abs(q - CubicHermiteSpline(times, positions, velocities)((stamps - start_ns) / NS)))
+    print(f"real time: max |q - q_d(t)| = {error:.3g} rad over {len(stamps)} states")
+    assert error < 0.05, "within the shipped path tolerance"
+    assert np.max(np.abs(q[-1] - positions[-1])) < 0.01
