@@ -154,6 +154,11 @@ class TrajectoryServerNode(ConfiguredNode):
             self.spline = JointSpline.hold(now, q)
         try:
             reference = self.spline.sample(now)
+            if self.active is not None:
+                followed = self.spline
+                self.supervise(now, reference, q, qd)
+                if self.spline is not followed:  # a stop: it starts with this cycle's command
+                    reference = self.spline.sample(now)
             command = self.follower.command(reference, q, qd)
         except Exception:  # a bug, not the input: say where, and hold the robot for this cycle
             self.internal_errors += 1
@@ -163,8 +168,6 @@ class TrajectoryServerNode(ConfiguredNode):
             command = self.follower.command(reference, q, qd)
         self.command_publisher.publish(float_array(command))
         self.publish_state(now, reference, q, qd, command)
-        if self.active is not None:
-            self.supervise(now, reference, q, qd)
 
     def publish_state(
         self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray, command: np.ndarray

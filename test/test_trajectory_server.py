@@ -19,6 +19,7 @@ from builtin_interfaces.msg import Duration
 from processes import logs, ros_args, running
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from scipy.interpolate import BPoly, CubicHermiteSpline
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -42,6 +43,10 @@ START_DELAY = 2.0  # [s of sim time] from the latest state a test saw to its goa
 TRACKING_TOLERANCE = {"velocity": 2e-3, "position": 1e-9, "effort": 2e-3}
 #: (the position interface: exact, one step late; effort: computed torque on the exact model, K_p 400, K_d 40)
 GOAL_TOLERANCE = 1e-3  # [rad] of every joint at the end
+#: Once the lockstep loop runs: robot_sim steps once per command, and a state it resends while the
+#: controller is slow (> lockstep_resend_period of wall time, which a loaded machine gives) gets a
+#: second command, so one state's command would be applied twice.
+QUIET_RESENDS = Parameter("lockstep_resend_period", value=60.0)
 
 
 class Rig:
@@ -64,6 +69,7 @@ class Rig:
         self.client = ActionClient(client_node, FollowJointTrajectory, ACTION)
         graph.spin_until(self.client.server_is_ready, WAIT, f"the action server {ACTION}")
         graph.spin_until(lambda: self.sim.sim.steps > 5 and self.latest_ns >= 0, WAIT, "the sim stepping")
+        self.sim.set_parameters([QUIET_RESENDS])
 
     def _record(self, message: JointState) -> None:
         stamp = time_ns(message.header.stamp)
@@ -161,7 +167,9 @@ def check_tracking(graph, robot: str, interface: str, with_accelerations: bool =
     else:
         expected = CubicHermiteSpline(times, positions, velocities)
     feedback: list = []
-    response = rig.run(goal, feedback)
+    handle = rig.send(goal, feedback)
+    assert rig.latest_ns < start_ns, "the goal was accepted after its start time: raise START_DELAY"
+    response = rig.result(handle)
     assert (response.status, response.result.error_code) == (GoalStatus.STATUS_SUCCEEDED, Result.SUCCESSFUL), (
         response.result.error_string
     )
@@ -289,6 +297,11 @@ def test_a_cancel_mid_motion_stops_the_robot_within_the_stop_duration(graph):
     # The stop (stop_duration long) starts at the first cycle after the cancel is accepted; the client's
     # latest state lags the sim by a few steps, so allow 0.1 s of sim time for that.
     assert time_to_stop <= stop_duration + 0.1, f"stopped after {time_to_stop} s"
+    # Smooth: no joint loses more speed per step than the constant deceleration v_0 / stop_duration allows.
+    velocities = np.array([rig.states[s][1] for s in stamps])
+    dt = rig.sim.sim.dt
+    allowed = np.abs(velocities[0]) * dt / stop_duration + 0.05 * np.abs(velocities[0]) + 1e-3
+    assert np.all(np.abs(np.diff(velocities, axis=0)) <= allowed), "the robot stopped abruptly"
 
 
 def bad_goals(model: RobotModel) -> list[tuple[str, int, str, FollowJointTrajectory.Goal]]:
@@ -399,6 +412,22 @@ def test_the_controller_state_says_reference_feedback_error_and_output_and_a_bad
     assert taken[0].successful and rig.server.default_tolerances.goal.position[0] == 0.002
 
 
+def send_across_processes(graph, client: ActionClient, goal: FollowJointTrajectory.Goal):
+    """The accepted goal handle. server_is_ready() can hold before the server's side has matched the
+    client's response reader (discovery across processes takes up to ~3 s here), and the acceptance
+    is then lost: send again, at most 3 times (a repeat preempts the first copy, the same goal)."""
+    for attempt in range(3):
+        sent = client.send_goal_async(goal)
+        try:
+            graph.spin_until(sent.done, 10.0, "the goal's acceptance")
+        except AssertionError:
+            print(f"attempt {attempt + 1}: no answer to the goal within 10 s")
+            continue
+        return sent.result()
+    raise AssertionError("three goals sent, none answered")
+
+
+PROCESS_TRACKING_TOLERANCE = 5e-3  # [rad]
 CONFIG_FILE = Path(__file__).resolve().parents[1] / "config" / "joint_trajectory_controller.yaml"
 
 
@@ -423,35 +452,53 @@ def test_the_shipped_parameter_file_loads_with_jtcs_nested_names(graph):
 
 
 @pytest.mark.process
-def test_the_executables_in_real_time_follow_a_goal_from_an_action_client(graph, tmp_path):
-    """robot_sim (realtime, 100 Hz) and joint_trajectory_controller (the shipped YAML) as processes."""
+def test_the_executables_as_processes_follow_a_goal_from_an_action_client(graph, tmp_path):
+    """robot_sim (lockstep) and joint_trajectory_controller (the shipped YAML, sim time) as processes:
+    the same motion as in one process, whatever the machine's load."""
     model = RobotModel.shipped("kuka_kr5")
     states: dict[int, np.ndarray] = {}
-    client_node = graph.node("realtime_client")
+    client_node = graph.node("process_client")
     client_node.create_subscription(
         JointState, "joint_states", lambda m: states.setdefault(time_ns(m.header.stamp), np.array(m.position)), 1000
     )
+    controller_states: list = []  # the controller publishes one per joint state it has received
+    client_node.create_subscription(
+        JointTrajectoryControllerState, "/joint_trajectory_controller/controller_state", controller_states.append, 10
+    )
     client = ActionClient(client_node, FollowJointTrajectory, ACTION)
     commands = {
-        "robot_sim": ros_args(mode="realtime", publish_tf=False),
-        "joint_trajectory_controller": ["--ros-args", "--params-file", str(CONFIG_FILE)],
+        "robot_sim": ros_args(mode="lockstep", publish_tf=False),
+        "joint_trajectory_controller": [*ros_args(use_sim_time=True), "--params-file", str(CONFIG_FILE)],
     }
     with running(commands, tmp_path):
         try:
-            graph.spin_until(lambda: client.server_is_ready() and states, WAIT, f"{ACTION} and joint_states")
+            graph.spin_until(
+                lambda: client.server_is_ready() and states and controller_states,
+                WAIT,
+                f"{ACTION}, joint_states and the controller's state",
+            )
         except AssertionError as failure:
             raise AssertionError(f"{failure}\n{logs(tmp_path)}") from None
+        parameters = AsyncParameterClient(client_node, "robot_sim")
+        graph.spin_until(parameters.services_are_ready, WAIT, "robot_sim's parameter services")
+        quieted = parameters.set_parameters([QUIET_RESENDS])
+        graph.spin_until(quieted.done, WAIT, "lockstep_resend_period set")
+        assert quieted.result().results[0].successful
         times, positions, velocities = waypoints(model)
-        start_ns = max(states) + round(0.5 * NS)  # wall time: the sim stamps its states with it
-        sent = client.send_goal_async(moveit_goal(model.joint_names, times, positions, velocities, start_ns))
-        graph.spin_until(sent.done, WAIT, "the goal's acceptance")
-        got = sent.result().get_result_async()
+        # Across processes the lockstep loop can run ~1000 steps while a goal is delivered.
+        start_ns = max(states) + round(5 * START_DELAY * NS)
+        goal = moveit_goal(model.joint_names, times, positions, velocities, start_ns)
+        handle = send_across_processes(graph, client, goal)
+        assert max(states) < start_ns, "the goal was accepted after its start time: raise the start delay"
+        got = handle.get_result_async()
         graph.spin_until(got.done, WAIT, f"the goal's result\n{logs(tmp_path)}")
     result = got.result().result
     assert result.error_code == Result.SUCCESSFUL, f"{result.error_string}\n{logs(tmp_path)}"
     stamps = np.array(sorted(s for s in states if start_ns <= s <= start_ns + round(times[-1] * NS)))
     q = np.array([states[s] for s in stamps])
     error = np.max(np.abs(q - CubicHermiteSpline(times, positions, velocities)((stamps - start_ns) / NS)))
-    print(f"real time: max |q - q_d(t)| = {error:.3g} rad over {len(stamps)} states")
-    assert error < 0.05, "within the shipped path tolerance"
-    assert np.max(np.abs(q[-1] - positions[-1])) < 0.01
+    print(f"two processes: max |q - q_d(t)| = {error:.3g} rad over {len(stamps)} states")
+    # In one process this run gives 0.878 mrad, to the bit; across processes it did too in all but one
+    # of ~20 runs here, which gave 2.7 mrad (the same error profile, 3.1 times larger; not explained).
+    assert error < PROCESS_TRACKING_TOLERANCE, f"{error:.3g} rad\n{logs(tmp_path)}"
+    assert np.max(np.abs(q[-1] - positions[-1])) <= GOAL_TOLERANCE
