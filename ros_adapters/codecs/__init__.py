@@ -1,0 +1,49 @@
+"""CDR codecs for the messages that run every cycle: bytes in, numpy out, and back, with no message objects.
+
+Raw subscriptions (`create_subscription(..., raw=True)`) hand the decoders the bytes that
+were on the wire; a publisher publishes an encoder's bytes as they are (rclpy's
+`Publisher.publish` takes `bytes`). What goes on the wire equals rclpy's own serialization
+of the same message (test/test_codecs.py), so a user's own rclpy node sees no difference.
+"""
+
+from ros_adapters.codecs.cdr import CodecError, Stamp
+from ros_adapters.codecs.clock import decode_clock, encode_clock
+from ros_adapters.codecs.float_array import (
+    Dimension,
+    Float64MultiArrayEncoder,
+    Float64MultiArrayValues,
+    decode_float64_multi_array,
+)
+from ros_adapters.codecs.joint_state import JointStateDecoder, JointStateEncoder, JointStateValues
+from ros_adapters.codecs.trajectories import (
+    JOINT,
+    MULTI_DOF,
+    JointPoint,
+    MultiDOFPoint,
+    TrajectoryDecoder,
+    TrajectoryEncoder,
+    TrajectoryLayout,
+    TrajectoryValues,
+)
+
+__all__ = [
+    "JOINT",
+    "MULTI_DOF",
+    "CodecError",
+    "Dimension",
+    "Float64MultiArrayEncoder",
+    "Float64MultiArrayValues",
+    "JointPoint",
+    "JointStateDecoder",
+    "JointStateEncoder",
+    "JointStateValues",
+    "MultiDOFPoint",
+    "Stamp",
+    "TrajectoryDecoder",
+    "TrajectoryEncoder",
+    "TrajectoryLayout",
+    "TrajectoryValues",
+    "decode_clock",
+    "decode_float64_multi_array",
+    "encode_clock",
+]

@@ -1,0 +1,23 @@
+"""rosgraph_msgs/Clock as CDR bytes: one builtin_interfaces/Time."""
+
+from __future__ import annotations
+
+import struct
+
+from ros_adapters.codecs.cdr import ENCAPSULATION, CdrReader, CodecError, Stamp
+
+TYPE_NAME = "rosgraph_msgs/Clock"
+_CLOCK = struct.Struct(f"<{len(ENCAPSULATION)}siI")
+
+
+def decode_clock(data: bytes) -> Stamp:
+    """The clock's time; CodecError if the bytes are not a Clock."""
+    return CdrReader(data, TYPE_NAME).stamp("clock")
+
+
+def encode_clock(stamp: Stamp) -> bytes:
+    """The bytes of a Clock at `stamp`."""
+    try:
+        return _CLOCK.pack(ENCAPSULATION, *stamp)
+    except struct.error:
+        raise CodecError(f"{TYPE_NAME}: clock {tuple(stamp)} does not fit (int32 sec, uint32 nanosec)") from None
