@@ -3,7 +3,7 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing (default: all; the 1 kHz loop
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, message_codecs (default: all; the 1 kHz loop
 records 60 s, the two bag benchmarks take about 35 s together).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
@@ -23,6 +23,7 @@ from benchmarks import (
     control_cycle,
     inverse_kinematics,
     lockstep_graph,
+    message_codecs,
     realtime_jitter,
     realtime_loop_1khz,
     sim_step,
@@ -38,6 +39,7 @@ BENCHMARKS = {
     "realtime_loop_1khz": realtime_loop_1khz,
     "bag_record_throughput": bag_record_throughput,
     "bag_replay_timing": bag_replay_timing,
+    "message_codecs": message_codecs,
 }
 
 

@@ -52,7 +52,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
-from benchmarks.report import render, table, target
+from benchmarks.report import median_call_us, render, table, target
 from control_core.examples import EXAMPLES, Example
 from control_core.references.trajectories import Circle, rotation_with_z_along
 from kinematic_controller.node import KinematicControllerNode
@@ -413,18 +413,6 @@ MESSAGE_COLUMNS = [
 ]
 
 
-def _median_us(function: Callable[[], object], count: int = 2000) -> float:
-    clock = time.perf_counter_ns
-    for _ in range(count // 10):
-        function()
-    times = np.empty(count, dtype=np.int64)
-    for index in range(count):
-        start = clock()
-        function()
-        times[index] = clock() - start
-    return float(np.median(times)) / 1e3
-
-
 def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
     """Python-side cost of each message a full-graph step sends, outside the graph.
 
@@ -495,10 +483,10 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
             {
                 "label": label,
                 "per_step": per_step,
-                "build_us": _median_us(build),
-                "serialize_us": _median_us(lambda m=message: serialize_message(m)),
-                "deserialize_us": _median_us(lambda d=data, t=message_type: deserialize_message(d, t)),
-                "parse_us": _median_us(lambda p=parse, m=received: p(m)) if parse else "",
+                "build_us": median_call_us(build),
+                "serialize_us": median_call_us(lambda m=message: serialize_message(m)),
+                "deserialize_us": median_call_us(lambda d=data, t=message_type: deserialize_message(d, t)),
+                "parse_us": median_call_us(lambda p=parse, m=received: p(m)) if parse else "",
                 "bytes": len(data),
             }
         )
@@ -506,7 +494,7 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
         {
             "label": "Circle.sample (circle_publisher, per /clock)",
             "per_step": 1,
-            "build_us": _median_us(lambda: circle.sample(1.23)),
+            "build_us": median_call_us(lambda: circle.sample(1.23)),
         }
     )
     return rows

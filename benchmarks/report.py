@@ -8,7 +8,7 @@ import os
 import platform
 import subprocess
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,19 @@ def statistics_us(nanoseconds: np.ndarray) -> dict[str, float]:
         "min_us": float(values.min()),
         "count": int(values.size),
     }
+
+
+def median_call_us(function: Callable[[], object], count: int = 2000) -> float:
+    """Median time [us] of one call of function(), timed alone `count` times after count/10 warm-up calls."""
+    clock = time.perf_counter_ns
+    for _ in range(count // 10):
+        function()
+    times = np.empty(count, dtype=np.int64)
+    for index in range(count):
+        start = clock()
+        function()
+        times[index] = clock() - start
+    return float(np.median(times)) / 1e3
 
 
 def statistics_ms(nanoseconds: np.ndarray) -> dict[str, Any]:

@@ -71,13 +71,17 @@ class CdrReader:
         self.offset = PAYLOAD_START
         self.type_name = type_name
 
-    def _take(self, size: int, alignment: int, what: str) -> int:
-        """The offset of `size` bytes at the next `alignment` boundary; the reader moves past them."""
+    def _take(self, size: int, alignment: int, what: str, part: str = "") -> int:
+        """The offset of `size` bytes at the next `alignment` boundary; the reader moves past them.
+
+        `part` + `what` name the field in the error (formatted only on error: this runs per field).
+        """
         start = self.offset + (PAYLOAD_START - self.offset) % alignment
         end = start + size
         if end > len(self.data):
             raise CodecError(
-                f"{self.type_name}: {what} at byte {start} needs {size} bytes, past the end ({len(self.data)} bytes)"
+                f"{self.type_name}: {part}{what} at byte {start} needs {size} bytes, "
+                f"past the end ({len(self.data)} bytes)"
             )
         self.offset = end
         return start
@@ -86,12 +90,12 @@ class CdrReader:
         """Move to the next `alignment` boundary (over padding)."""
         self._take(0, alignment, "padding")
 
-    def uint32(self, what: str = "a uint32") -> int:
-        return _UINT32.unpack_from(self.data, self._take(4, 4, what))[0]
+    def uint32(self, what: str, part: str = "") -> int:
+        return _UINT32.unpack_from(self.data, self._take(4, 4, what, part))[0]
 
     def count(self, minimum_element_size: int, what: str) -> int:
         """A sequence's length, refused when even the smallest elements could not fit in the bytes left."""
-        count = self.uint32(f"the length of {what}")
+        count = _UINT32.unpack_from(self.data, self._take(4, 4, what, "the length of "))[0]
         if count * minimum_element_size > len(self.data) - self.offset:
             raise CodecError(
                 f"{self.type_name}: {what} claims {count} elements at byte {self.offset}, "
@@ -99,17 +103,18 @@ class CdrReader:
             )
         return count
 
-    def stamp(self, what: str = "a stamp") -> Stamp:
+    def stamp(self, what: str) -> Stamp:
         return Stamp._make(_TIME.unpack_from(self.data, self._take(8, 4, what)))
 
-    def string(self, what: str = "a string") -> str:
-        length = self.uint32(f"the length of {what}")
+    def string(self, what: str) -> str:
+        data = self.data
+        length = _UINT32.unpack_from(data, self._take(4, 4, what, "the length of "))[0]
         start = self._take(length, 1, what)
         end = start + length
-        if length and self.data[end - 1] == 0:  # the NUL; Fast CDR accepts a string without it too
+        if length and data[end - 1] == 0:  # the NUL; Fast CDR accepts a string without it too
             end -= 1
         try:
-            return self.data[start:end].decode()
+            return data[start:end].decode()
         except UnicodeDecodeError as error:
             raise CodecError(f"{self.type_name}: {what} at byte {start} is not UTF-8 ({error.reason})") from None
 
