@@ -3,8 +3,9 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, message_codecs (default: all; the 1 kHz loop
-records 60 s, the two bag benchmarks take about 35 s together).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, message_codecs, executor_loops
+(default: all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together,
+executor_loops about 1 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -21,6 +22,7 @@ from benchmarks import (
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
+    executor_loops,
     inverse_kinematics,
     lockstep_graph,
     message_codecs,
@@ -40,6 +42,7 @@ BENCHMARKS = {
     "bag_record_throughput": bag_record_throughput,
     "bag_replay_timing": bag_replay_timing,
     "message_codecs": message_codecs,
+    "executor_loops": executor_loops,
 }
 
 
