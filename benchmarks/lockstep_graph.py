@@ -80,6 +80,7 @@ COLUMNS = [
     ("rtf", "RTF x"),
     ("step_median_us", "step med us"),
     ("step_p99_us", "step p99 us"),
+    ("cpu_us_per_step", "CPU us/step"),
     ("startup_s", "start-up s"),
     ("runs", "runs"),
 ]
@@ -248,12 +249,15 @@ def one_run(kind: str, loop: str) -> dict[str, Any]:
         gc.collect()
         gc.freeze()
         try:
+            cpu = time.process_time()
             wall = graph.run(STEPS, loop)
+            cpu = time.process_time() - cpu
         finally:
             gc.unfreeze()
         intervals = np.diff(graph.sim.stamps) / 1e3
     return {
         "wall_s": wall,
+        "cpu_s": cpu,
         "startup_s": startup,
         "step_median_us": float(np.median(intervals)),
         "step_p99_us": float(np.percentile(intervals, 99)),
@@ -282,6 +286,7 @@ def summarize(kind: str, loop: str, runs: list[dict[str, Any]]) -> dict[str, Any
         "rtf": STEPS * dt / wall,
         "step_median_us": statistics.median(run["step_median_us"] for run in runs),
         "step_p99_us": statistics.median(run["step_p99_us"] for run in runs),
+        "cpu_us_per_step": statistics.median(run["cpu_s"] for run in runs) / STEPS * 1e6,
         "startup_s": statistics.median(run["startup_s"] for run in runs),
         "runs": len(runs),
         "walls_s": [run["wall_s"] for run in runs],
@@ -612,7 +617,8 @@ def run(details: bool = True) -> dict[str, Any]:
     notes.append(
         f"Example 2 ({EXAMPLE.name}), {STEPS} timed steps after {WARMUP_STEPS} start-up steps, "
         f"median of {REPETITIONS} fresh graphs (cases interleaved); RTF = {STEPS} x dt / wall (median); "
-        "best: the fastest run; 'step' columns: step-to-step wall intervals; "
+        "best: the fastest run; 'step' columns: step-to-step wall intervals; CPU: this process's CPU time "
+        "per step (median; steadier than wall time on a busy machine); "
         "gc on, start-up objects frozen (as run_node does)."
     )
     section: dict[str, Any] = {
