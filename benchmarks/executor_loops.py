@@ -173,6 +173,11 @@ class WaitSetLoop:
                 if taken is not None:
                     callback(taken[0])
 
+    def remove_node(self, node: Node) -> None:
+        """Stop waiting on the node's subscriptions (before it is destroyed)."""
+        self.wait_set.clear_entities()
+        self._entries = [entry for entry in self._entries if entry[0] not in {s.handle for s in node.subscriptions}]
+
     def shutdown(self) -> None:
         self.wait_set.clear_entities()
         self.wait_set.destroy_when_not_in_use()
@@ -221,9 +226,10 @@ class Pair:
             except subprocess.TimeoutExpired:
                 self.child.kill()
                 self.child.wait()
-        self.loop.shutdown()
-        for node in self.nodes:
+        for node in self.nodes:  # out of the loop before destroyed: destroying a node in use crashed
+            self.loop.remove_node(node)
             node.destroy_node()
+        self.loop.shutdown()
         rclpy.shutdown(context=self.context)
 
     def _spin_until(self, steps: int, timeout: float, resend: bool) -> None:
@@ -270,8 +276,9 @@ def responder_main(loop: str, messages: str) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        spinner.shutdown()
+        spinner.remove_node(node)
         node.destroy_node()
+        spinner.shutdown()
         rclpy.try_shutdown(context=context)
     return 0
 
