@@ -13,6 +13,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/drives", glob("config/drives/*.yaml")),
+        (f"share/{PACKAGE}/config/worlds", glob("config/worlds/*.yaml")),
         (f"share/{PACKAGE}/config/robots", glob("config/robots/*.urdf") + glob("config/robots/*.srdf")),
     ],
     install_requires=["setuptools"],
@@ -37,6 +38,7 @@ setup(
             "bag_repair = graph_tools.recording.bag_repair:main",
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",
+            "cspace_plot = graph_tools.plots.cspace_plot:main",
         ],
     },
 )

@@ -3,9 +3,10 @@
     python -m benchmarks [--output results/bench.json] [name ...]
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, message_codecs, executor_loops
-(default: all; the 1 kHz loop records 60 s, the two bag benchmarks take about 35 s together,
-executor_loops about 1 min).
+realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
+message_codecs, executor_loops (default: all; the 1 kHz loop records 60 s, the two bag
+benchmarks take about 35 s together, planning about 6 min, fuzz_ros 10-15 minutes,
+executor_loops about 2 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -23,12 +24,15 @@ from benchmarks import (
     bag_replay_timing,
     control_cycle,
     executor_loops,
+    fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
     message_codecs,
+    planning,
     realtime_jitter,
     realtime_loop_1khz,
     sim_step,
+    time_optimal,
 )
 from benchmarks.report import machine, render, write_json
 
@@ -41,6 +45,9 @@ BENCHMARKS = {
     "realtime_loop_1khz": realtime_loop_1khz,
     "bag_record_throughput": bag_record_throughput,
     "bag_replay_timing": bag_replay_timing,
+    "planning": planning,
+    "time_optimal": time_optimal,
+    "fuzz_ros": fuzz_ros,
     "message_codecs": message_codecs,
     "executor_loops": executor_loops,
 }

@@ -5,9 +5,21 @@ Publishes `joint_states` (name, position, velocity, effort) every step and
 joint order of `joint_states` (the ros2_control forward_command_controller convention):
 - `velocity_commands`, `position_commands`, `effort_commands` (std_msgs/Float64MultiArray);
 - `pose_command` (geometry_msgs/PoseStamped in the base frame): the sim solves IK itself.
-The last stream received is the active interface. Without a command for `command_timeout`
-seconds (realtime mode) the watchdog stops the robot: velocity goes to zero, position and
-pose hold, effort holds the pose with gravity compensation; the next valid command clears it.
+The last stream received is the active interface. Velocity and effort commands are rates and
+torques held by zero-order hold; position and pose commands are setpoints, reached and held
+(ros2_control's forward position controller has no timeout). Without a command for
+`command_timeout` seconds (realtime mode) on an interface in `watchdog_interfaces` (default
+velocity and effort) the watchdog stops the robot: velocity goes to zero, position and pose
+hold where the robot is, effort holds the pose with gravity compensation; the next valid
+command clears it.
+
+Logged at info: interface switches, the watchdog's trips and clears, accepted parameter
+changes; refused commands as warnings, each reason once (then every 10 s with a count); each
+step at debug (`--ros-args --log-level debug`).
+A command refused for its content is counted as rejected; an exception a command or a step
+did not cause by its content is a bug: logged with its traceback, counted as
+`internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
+
 
 Modes:
 - realtime: a wall-clock timer steps the robot every dt with zero-order hold of the last
@@ -23,9 +35,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import PoseStamped, TransformStamped
+from rclpy.logging import LoggingSeverity
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -34,92 +48,12 @@ from std_msgs.msg import Float64MultiArray, String
 from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.simulation.drives import CascadedDrives, DriveGains
-from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
+from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot, watched_interfaces
+from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
-from ros_adapters.node_support import (
-    OK,
-    ROBOT_PARAMETERS,
-    WARN,
-    ConfiguredNode,
-    Diagnostics,
-    ParameterSpec,
-    load_robot,
-    run_node,
-)
-
-PARAMETERS = (
-    *ROBOT_PARAMETERS,
-    ParameterSpec("mode", "realtime", "How time advances.", choices=("realtime", "lockstep"), read_only=True),
-    ParameterSpec("dt", 0.01, "Integration and publishing step [s].", minimum=1e-6, maximum=1.0, read_only=True),
-    ParameterSpec(
-        "initial_positions", [], "Joint positions at start [rad or m]; empty: the robot's own.", read_only=True
-    ),
-    ParameterSpec(
-        "command_timeout",
-        0.1,
-        "Seconds of wall time without a command before the watchdog stops the robot (realtime mode).",
-        minimum=1e-3,
-        maximum=3600.0,
-    ),
-    ParameterSpec(
-        "enforce_joint_limits",
-        True,
-        "Keep positions, velocities and efforts within the URDF limits. False gives the notes' ideal integrator.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "substeps", 10, "Dynamics sub-steps per dt (effort interface and drives).", minimum=1, read_only=True
-    ),
-    ParameterSpec(
-        "lower_level_control",
-        False,
-        "Track velocity and position commands with per-joint cascaded drives on the dynamic model "
-        "(config/drives/<robot>.yaml) instead of ideally.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "end_effector_frame", "", "The frame pose_command moves; empty: the URDF's last frame.", read_only=True
-    ),
-    ParameterSpec(
-        "ik_position_tolerance",
-        1e-4,
-        "Pose interface: IK position tolerance [m].",
-        minimum=1e-9,
-        maximum=1.0,
-        read_only=True,
-    ),
-    ParameterSpec(
-        "ik_orientation_tolerance",
-        1e-3,
-        "Pose interface: IK orientation tolerance [rad].",
-        minimum=1e-9,
-        maximum=3.2,
-        read_only=True,
-    ),
-    ParameterSpec("ik_position_only", False, "Pose interface: solve the position alone (planar arms).", read_only=True),
-    ParameterSpec(
-        "publish_tf",
-        True,
-        "Publish /tf (moving joints) and /tf_static (fixed joints) as robot_state_publisher.",
-        read_only=True,
-    ),
-    ParameterSpec(
-        "lockstep_tf_rate",
-        50.0,
-        "Lockstep: at most this many /tf messages per wall second (a viewer needs no more; each costs ~0.2 ms "
-        "of a step). In real time /tf goes with every state.",
-        minimum=0.1,
-        maximum=1e6,
-    ),
-    ParameterSpec(
-        "lockstep_resend_period",
-        0.25,
-        "Lockstep: wall seconds between repeats of the state while no command comes.",
-        minimum=0.01,
-        maximum=60.0,
-    ),
-)
+from ros_adapters.node_logging import log_parameter_changes
+from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -146,6 +80,10 @@ class RobotSimNode(ConfiguredNode):
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
+        # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
+        self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
+        self.internal_errors = InternalErrors(self)
+        self.watchdog_trips = 0  # how many times the watchdog stopped the robot
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -158,20 +96,28 @@ class RobotSimNode(ConfiguredNode):
         self.tf = self._start_tf() if values["publish_tf"] else None
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
+        log_parameter_changes(self)
         self.get_logger().info(
             f"{self.robot.name}: {self.robot.nq} joints {self.robot.joint_names}, {values['mode']} mode, "
-            f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}"
+            f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}, "
+            f"watchdog on {self._watched_names()}"
         )
 
     def configure(self, values: dict[str, Any]) -> None:
+        """Build the robot and its sim in locals; assign them only when every part is accepted.
+
+        Once running, every parameter is read-only but watchdog_interfaces and the timeouts and
+        rates, which are read where used."""
+        watched = watched_interfaces(values["watchdog_interfaces"])
         if hasattr(self, "robot"):
-            return  # the sim's parameters are read-only but for the timeouts, read when used
-        self.robot = load_robot(values)
-        dynamics = RigidBodyDynamics(self.robot, values["substeps"])
-        frame = values["end_effector_frame"] or self.robot.default_end_effector
+            self.watched = watched
+            return
+        robot = load_robot(values)
+        dynamics = RigidBodyDynamics(robot, values["substeps"])
+        frame = values["end_effector_frame"] or robot.default_end_effector
         try:
             inverse_kinematics = InverseKinematics(
-                self.robot,
+                robot,
                 frame,
                 values["ik_position_tolerance"],
                 values["ik_orientation_tolerance"],
@@ -182,11 +128,10 @@ class RobotSimNode(ConfiguredNode):
         drives = None
         if values["lower_level_control"]:
             drives = CascadedDrives(
-                self.robot, DriveGains.for_robot(self.robot), values["dt"] / values["substeps"], model=dynamics.model
+                robot, DriveGains.for_robot(robot), values["dt"] / values["substeps"], model=dynamics.model
             )
-        self.base_frame = self.robot.base_frame
-        self.sim = SimulatedRobot(
-            self.robot,
+        sim = SimulatedRobot(
+            robot,
             values["dt"],
             values["initial_positions"] or None,
             values["enforce_joint_limits"],
@@ -194,19 +139,26 @@ class RobotSimNode(ConfiguredNode):
             inverse_kinematics=inverse_kinematics,
             drives=drives,
         )
+        self.robot, self.base_frame, self.sim, self.watched = robot, robot.base_frame, sim, watched
+
+    def _watched_names(self) -> str:
+        return ", ".join(interface.value for interface in Interface if interface in self.watched) or "no interface"
 
     # Commands -------------------------------------------------------------------------
     def _refuse(self, interface: Interface, reason: str) -> None:
         self.last_rejection = f"{interface.value}: {reason}"
-        self.get_logger().warning(f"{interface.value} command refused: {reason}", throttle_duration_sec=1.0)
+        self.refusal_warnings.warning(f"command refused: {self.last_rejection}")
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
+        before = self.sim.interface, self.sim.holding
+        steps = self.sim.steps
         try:
             setter(values)
+            self.accepted(*before)
         except CommandRejected as error:
             self._refuse(interface, str(error))
-            return
-        self.accepted()
+        except Exception:
+            self._stop_on_internal_error(f"the {interface.value} command", steps)
 
     def on_pose_command(self, message: PoseStamped) -> None:
         try:
@@ -217,29 +169,69 @@ class RobotSimNode(ConfiguredNode):
             self.sim.counters[Interface.POSE].rejected += 1
             self._refuse(Interface.POSE, str(error))
             return
+        before = self.sim.interface, self.sim.holding
+        steps = self.sim.steps
         try:
             self.sim.set_pose_command(target)
+            self.accepted(*before)
         except CommandRejected as error:
             self._refuse(Interface.POSE, str(error))
-            return
-        self.accepted()
+        except Exception:
+            self._stop_on_internal_error("the pose command", steps)
 
-    def accepted(self) -> None:
+    def _stop_on_internal_error(self, where: str, steps: int) -> None:
+        """A bug, not the input: logged and counted; the robot stops and holds (the watchdog's
+        stop). In lockstep the step the command was for is still taken, so the graph goes on."""
+        self.internal_errors.record(where)
+        try:
+            self.sim.expire()
+            if self.lockstep and self.sim.steps == steps:
+                self.sim.step()
+                self.publish_state()
+        except Exception:
+            self.internal_errors.record(f"stopping after an error in {where}")
+
+    def accepted(self, interface_before: Interface, holding_before: bool) -> None:
+        """A command was taken: log the transitions it made; in lockstep, step."""
         self.last_command_wall = time.monotonic()
+        interface = self.sim.interface
+        if holding_before:
+            self.get_logger().info(f"watchdog cleared by a {interface.value} command")
+        if interface is not interface_before:
+            self.get_logger().info(f"interface: {interface_before.value} -> {interface.value}")
         if self.lockstep:
-            self.sim.step()
+            self.step()
             self.publish_state()
+        self.internal_errors.cleared()
 
     # Time -------------------------------------------------------------------------------
     def realtime_step(self) -> None:
-        stale = time.monotonic() - self.last_command_wall > self.parameter_values["command_timeout"]
-        if stale and not self.sim.holding and self.sim.counters.accepted:
-            self.get_logger().warning(
-                f"no {self.sim.interface.value} command within command_timeout: the watchdog stops the robot"
-            )
-            self.sim.expire()
+        steps = self.sim.steps
+        try:
+            if self.sim.interface in self.watched and not self.sim.holding and self.sim.counters.accepted:
+                quiet = time.monotonic() - self.last_command_wall
+                if quiet > self.parameter_values["command_timeout"]:
+                    self.get_logger().warning(
+                        f"no {self.sim.interface.value} command for {quiet:.3f} s (command_timeout "
+                        f"{self.parameter_values['command_timeout']} s): the watchdog stops the robot"
+                    )
+                    self.watchdog_trips += 1
+                    self.sim.expire()
+            self.step()
+            self.publish_state()
+        except Exception:
+            self._stop_on_internal_error("the realtime step", steps)
+            return
+        self.internal_errors.cleared()
+
+    def step(self) -> None:
+        """One step of the sim, logged at debug."""
         self.sim.step()
-        self.publish_state()
+        if self.debug_steps:
+            self.get_logger().debug(
+                f"t = {self.sim.time:.6f} s, {self.sim.interface.value}{' (holding)' if self.sim.holding else ''}: "
+                f"q = {np.array2string(self.sim.q, precision=6)}"
+            )
 
     def resend_if_idle(self) -> None:
         if time.monotonic() - self.last_publish_wall >= self.parameter_values["lockstep_resend_period"]:
@@ -313,12 +305,17 @@ class RobotSimNode(ConfiguredNode):
             "clamped_commands": counters.clamped,
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
+            "watchdog_trips": self.watchdog_trips,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
+            "internal_errors": self.internal_errors.count,
+            "last_internal_error": self.internal_errors.last,
         }
         for interface in Interface:
             c = counters[interface]
             values[f"{interface.value}_commands"] = f"{c.accepted} accepted, {c.rejected} rejected, {c.clamped} clamped"
+        if self.internal_errors.failing:
+            return ERROR, f"internal error, the robot stopped and holds: {self.internal_errors.last}", values
         if self.sim.holding:
             return WARN, f"stale input: no {self.sim.interface.value} command within command_timeout, holding", values
         if counters.rejected:
@@ -337,7 +334,7 @@ def _transforms_for(pairs: list[LinkPair]) -> list[TransformStamped]:
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(RobotSimNode, args)
+    return run_node(RobotSimNode, args, SCHEMA)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,17 @@ through per-joint cascaded controllers that compute torques for the same dynamic
 
 Limits: positions stay within [lower, upper], velocities within the velocity limits and
 torques within the effort limits; every clamped command is counted.
+
+The watchdog: velocity and effort commands are rates and torques held by zero-order hold, so
+a stream that goes quiet must stop the robot (`expire`); position and pose commands are
+setpoints, reached and held with no timeout, as ros2_control's forward position controller
+does. `STREAMED_INTERFACES` are the ones watched by default; `watched_interfaces` reads a
+user's choice.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING
@@ -42,6 +49,19 @@ class Interface(StrEnum):
     POSITION = "position"
     POSE = "pose"
     EFFORT = "effort"
+
+
+#: The interfaces whose commands are rates or torques, watched by default.
+STREAMED_INTERFACES = frozenset({Interface.VELOCITY, Interface.EFFORT})
+
+
+def watched_interfaces(names: Iterable[str]) -> frozenset[Interface]:
+    """The interfaces named (any of velocity, position, pose, effort), or ValueError with the reason."""
+    names = list(names)
+    unknown = [name for name in names if name not in {interface.value for interface in Interface}]
+    if unknown:
+        raise ValueError(f"unknown interfaces {unknown}: each must be one of {', '.join(Interface)}")
+    return frozenset(Interface(name) for name in names)
 
 
 @dataclass
@@ -95,6 +115,22 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
     return vector
 
 
+def _effort_refusal(robot: RobotModel, dynamics: RigidBodyDynamics | None, q: np.ndarray) -> str:
+    """Why the rigid-body dynamics cannot be integrated for this model, or '': a joint that moves
+    no inertia (a URDF without <inertial>, and no rotor inertia) has H_jj = 0, and qdd = H^-1 tau
+    is then NaN."""
+    if dynamics is None:
+        return "this sim has no dynamics model: effort commands need one"
+    diagonal = np.diag(dynamics.mass_matrix(q))
+    massless = [name for name, inertia in zip(robot.joint_names, diagonal, strict=True) if not inertia > 1e-12]
+    if massless:
+        return (
+            f"the model has no inertia for joints {massless} (no <inertial> in the URDF): "
+            "effort commands need the links' masses"
+        )
+    return ""
+
+
 class SimulatedRobot:
     """A robot with velocity, position, pose and effort interfaces, stepped by dt.
 
@@ -142,6 +178,10 @@ class SimulatedRobot:
                 f"initial_positions {self.q.tolist()} are outside the joint limits "
                 f"[{robot.lower.tolist()}, {robot.upper.tolist()}]"
             )
+        #: Why effort commands are refused on this model ('' when they are taken).
+        self.effort_refusal = _effort_refusal(robot, dynamics, self.q)
+        if drives is not None and self.effort_refusal:
+            raise ValueError(f"lower-level control (the drives) integrates the dynamics, but {self.effort_refusal}")
         self.velocity = np.zeros(robot.nq)
         self.effort = np.zeros(robot.nq)
         self.steps = 0
@@ -226,9 +266,9 @@ class SimulatedRobot:
 
     def set_effort_command(self, values: object) -> None:
         """Apply tau = values [N m or N] from now on, clamped to the effort limits."""
-        if self.dynamics is None:
+        if self.effort_refusal:
             self.counters[Interface.EFFORT].rejected += 1
-            raise CommandRejected("this sim has no dynamics model: effort commands need one")
+            raise CommandRejected(self.effort_refusal)
         command = self._take(Interface.EFFORT, values, "effort command")
         command = self._clamped(Interface.EFFORT, command, self._effort_lower, self.robot.effort_limit)
         self._select(Interface.EFFORT)
@@ -257,7 +297,8 @@ class SimulatedRobot:
         return positions
 
     def expire(self) -> None:
-        """The watchdog: the active stream went stale. The robot stops at once (as a drive's
+        """The watchdog: the active stream went stale (the caller decides which interfaces it
+        watches, see `STREAMED_INTERFACES`). The robot stops at once (as a drive's
         brake ramp would, in one step) and holds: velocity goes to zero, position and pose
         hold where the robot is, effort holds the pose with gravity compensation."""
         self.holding = True
