@@ -54,6 +54,7 @@ from std_msgs.msg import Float64MultiArray
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
 from benchmarks.report import median_call_us, render, table, target
 from control_core.references.trajectories import Circle, rotation_with_z_along
+from control_core.simulation.simulator import Interface
 from graph_tools.examples import EXAMPLES, Example
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
@@ -105,8 +106,8 @@ class TimedSim(RobotSimNode):
         self.done = Future()
         return self.done
 
-    def accepted(self) -> None:
-        super().accepted()  # lockstep: one step per accepted command
+    def accepted(self, interface_before: Interface, holding_before: bool) -> None:
+        super().accepted(interface_before, holding_before)  # lockstep: one step per accepted command
         if self.goal is not None:
             index = self.sim.steps - self.first
             if 0 < index < self.stamps.size:
