@@ -19,6 +19,8 @@ step at debug (`--ros-args --log-level debug`).
 A command refused for its content is counted as rejected; an exception a command or a step
 did not cause by its content is a bug: logged with its traceback, counted as
 `internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
+joint_states, /clock and the command topics go through ros_adapters.codecs (raw bytes, no
+message objects); every subscriber sees the messages rclpy would have sent.
 
 
 Modes:
@@ -51,6 +53,7 @@ from control_core.simulation.drives import CascadedDrives, DriveGains
 from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot, watched_interfaces
 from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
+from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, decode_float64_multi_array, encode_clock
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
 from ros_adapters.node_logging import log_parameter_changes
 from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
@@ -65,9 +68,8 @@ class RobotSimNode(ConfiguredNode):
         self.lockstep = values["mode"] == "lockstep"
         self.state_publisher = self.create_publisher(JointState, "joint_states", 10)
         self.clock_publisher = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
-        # Built once; each publish sets the stamps and the state (rclpy serializes on publish).
-        self.clock_message = Clock()
-        self.state_message = JointState(name=self.robot.joint_names)
+        # The hot messages as CDR bytes (the names encoded once): what rclpy would send, without message objects.
+        self.state_encoder = JointStateEncoder(self.robot.joint_names)
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
         for topic, interface, setter in (
@@ -76,7 +78,11 @@ class RobotSimNode(ConfiguredNode):
             ("effort_commands", Interface.EFFORT, self.sim.set_effort_command),
         ):
             self.create_subscription(
-                Float64MultiArray, topic, lambda m, i=interface, s=setter: self.on_command(i, s, m.data), 10
+                Float64MultiArray,
+                topic,
+                lambda data, i=interface, s=setter: self.on_command_bytes(i, s, data),
+                10,
+                raw=True,
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.last_rejection = ""
@@ -148,6 +154,16 @@ class RobotSimNode(ConfiguredNode):
     def _refuse(self, interface: Interface, reason: str) -> None:
         self.last_rejection = f"{interface.value}: {reason}"
         self.refusal_warnings.warning(f"command refused: {self.last_rejection}")
+
+    def on_command_bytes(self, interface: Interface, setter: Callable[[object], None], data: bytes) -> None:
+        """A command as the CDR bytes of a Float64MultiArray (a raw subscription): decoded, then `on_command`."""
+        try:
+            values = decode_float64_multi_array(data).data.copy()  # the sim may keep it: not a view of the bytes
+        except CodecError as error:
+            self.sim.counters[interface].rejected += 1
+            self._refuse(interface, str(error))
+            return
+        self.on_command(interface, setter, values)
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         before = self.sim.interface, self.sim.holding
@@ -238,22 +254,16 @@ class RobotSimNode(ConfiguredNode):
             self.publish_state()
 
     def publish_state(self) -> None:
+        stamp_ns = self.sim.time_ns if self.lockstep else self.get_clock().now().nanoseconds
+        stamp = Stamp.from_ns(stamp_ns)
         if self.lockstep:
-            stamp = time_msg(self.sim.time_ns)
-            self.clock_message.clock = stamp
-            self.clock_publisher.publish(self.clock_message)
-        else:
-            stamp = self.get_clock().now().to_msg()
-        message = self.state_message
-        message.position = self.sim.q.tolist()
-        message.velocity = self.sim.velocity.tolist()
-        message.effort = self.sim.effort.tolist()
-        message.header.stamp = stamp
-        self.state_publisher.publish(message)
+            self.clock_publisher.publish(encode_clock(stamp))
+        sim = self.sim
+        self.state_publisher.publish(self.state_encoder.encode(stamp, sim.q, sim.velocity, sim.effort))
         if self.tf is not None and (
             not self.lockstep or time.monotonic() - self.last_tf_wall >= 1.0 / self.parameter_values["lockstep_tf_rate"]
         ):
-            self._publish_tf(stamp)
+            self._publish_tf(time_msg(stamp_ns))
         self.last_publish_wall = time.monotonic()
 
     # TF ---------------------------------------------------------------------------------
