@@ -4,8 +4,9 @@
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
 realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
-acrobot_realtime (default: all; the 1 kHz loop and the acrobot record 60 s each, the two bag
-benchmarks take about 35 s together, planning about 6 min, fuzz_ros 10-15 minutes).
+acrobot_realtime, message_codecs, executor_loops (default: all; the 1 kHz loop and the acrobot
+record 60 s each, the two bag benchmarks take about 35 s together, planning about 6 min,
+fuzz_ros 10-15 minutes, executor_loops about 2 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -23,9 +24,11 @@ from benchmarks import (
     bag_record_throughput,
     bag_replay_timing,
     control_cycle,
+    executor_loops,
     fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
+    message_codecs,
     planning,
     realtime_jitter,
     realtime_loop_1khz,
@@ -47,6 +50,8 @@ BENCHMARKS = {
     "time_optimal": time_optimal,
     "fuzz_ros": fuzz_ros,
     "acrobot_realtime": acrobot_realtime,
+    "message_codecs": message_codecs,
+    "executor_loops": executor_loops,
 }
 
 

@@ -52,8 +52,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 import benchmarks  # noqa: F401 - isolates ROS before rclpy is initialized
-from benchmarks.report import render, table, target
+from benchmarks.report import median_call_us, render, table, target
 from control_core.references.trajectories import Circle, rotation_with_z_along
+from control_core.simulation.simulator import Interface
 from graph_tools.examples import EXAMPLES, Example
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
@@ -80,6 +81,7 @@ COLUMNS = [
     ("rtf", "RTF x"),
     ("step_median_us", "step med us"),
     ("step_p99_us", "step p99 us"),
+    ("cpu_us_per_step", "CPU us/step"),
     ("startup_s", "start-up s"),
     ("runs", "runs"),
 ]
@@ -104,8 +106,8 @@ class TimedSim(RobotSimNode):
         self.done = Future()
         return self.done
 
-    def accepted(self) -> None:
-        super().accepted()  # lockstep: one step per accepted command
+    def accepted(self, interface_before: Interface, holding_before: bool) -> None:
+        super().accepted(interface_before, holding_before)  # lockstep: one step per accepted command
         if self.goal is not None:
             index = self.sim.steps - self.first
             if 0 < index < self.stamps.size:
@@ -248,12 +250,15 @@ def one_run(kind: str, loop: str) -> dict[str, Any]:
         gc.collect()
         gc.freeze()
         try:
+            cpu = time.process_time()
             wall = graph.run(STEPS, loop)
+            cpu = time.process_time() - cpu
         finally:
             gc.unfreeze()
         intervals = np.diff(graph.sim.stamps) / 1e3
     return {
         "wall_s": wall,
+        "cpu_s": cpu,
         "startup_s": startup,
         "step_median_us": float(np.median(intervals)),
         "step_p99_us": float(np.percentile(intervals, 99)),
@@ -282,6 +287,7 @@ def summarize(kind: str, loop: str, runs: list[dict[str, Any]]) -> dict[str, Any
         "rtf": STEPS * dt / wall,
         "step_median_us": statistics.median(run["step_median_us"] for run in runs),
         "step_p99_us": statistics.median(run["step_p99_us"] for run in runs),
+        "cpu_us_per_step": statistics.median(run["cpu_s"] for run in runs) / STEPS * 1e6,
         "startup_s": statistics.median(run["startup_s"] for run in runs),
         "runs": len(runs),
         "walls_s": [run["wall_s"] for run in runs],
@@ -413,18 +419,6 @@ MESSAGE_COLUMNS = [
 ]
 
 
-def _median_us(function: Callable[[], object], count: int = 2000) -> float:
-    clock = time.perf_counter_ns
-    for _ in range(count // 10):
-        function()
-    times = np.empty(count, dtype=np.int64)
-    for index in range(count):
-        start = clock()
-        function()
-        times[index] = clock() - start
-    return float(np.median(times)) / 1e3
-
-
 def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
     """Python-side cost of each message a full-graph step sends, outside the graph.
 
@@ -495,10 +489,10 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
             {
                 "label": label,
                 "per_step": per_step,
-                "build_us": _median_us(build),
-                "serialize_us": _median_us(lambda m=message: serialize_message(m)),
-                "deserialize_us": _median_us(lambda d=data, t=message_type: deserialize_message(d, t)),
-                "parse_us": _median_us(lambda p=parse, m=received: p(m)) if parse else "",
+                "build_us": median_call_us(build),
+                "serialize_us": median_call_us(lambda m=message: serialize_message(m)),
+                "deserialize_us": median_call_us(lambda d=data, t=message_type: deserialize_message(d, t)),
+                "parse_us": median_call_us(lambda p=parse, m=received: p(m)) if parse else "",
                 "bytes": len(data),
             }
         )
@@ -506,7 +500,7 @@ def message_costs(example: Example = EXAMPLE) -> list[dict[str, Any]]:
         {
             "label": "Circle.sample (circle_publisher, per /clock)",
             "per_step": 1,
-            "build_us": _median_us(lambda: circle.sample(1.23)),
+            "build_us": median_call_us(lambda: circle.sample(1.23)),
         }
     )
     return rows
@@ -624,7 +618,8 @@ def run(details: bool = True) -> dict[str, Any]:
     notes.append(
         f"Example 2 ({EXAMPLE.name}), {STEPS} timed steps after {WARMUP_STEPS} start-up steps, "
         f"median of {REPETITIONS} fresh graphs (cases interleaved); RTF = {STEPS} x dt / wall (median); "
-        "best: the fastest run; 'step' columns: step-to-step wall intervals; "
+        "best: the fastest run; 'step' columns: step-to-step wall intervals; CPU: this process's CPU time "
+        "per step (median; steadier than wall time on a busy machine); "
         "gc on, start-up objects frozen (as run_node does)."
     )
     section: dict[str, Any] = {
