@@ -47,6 +47,7 @@ from joint_controllers.trajectory_server_parameters import (
     COMMAND_INTERFACES,
     DEFAULT_GAINS,
     PARAMETERS,
+    SCHEMA,
     joint_parameters,
 )
 from ros_adapters.joint_order import JointOrder
@@ -300,7 +301,7 @@ class TrajectoryServerNode(ConfiguredNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(TrajectoryServerNode, args)
+    return run_node(TrajectoryServerNode, args, SCHEMA)
 
 
 if __name__ == "__main__":

@@ -11,8 +11,10 @@ from __future__ import annotations
 from rclpy.parameter import Parameter
 
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.schema import NodeSchema, Topic
 
 COMMAND_INTERFACES = ("position", "velocity", "effort")
+COMMANDS = "std_msgs/msg/Float64MultiArray"
 
 PARAMETERS = (
     *ROBOT_PARAMETERS,
@@ -113,3 +115,31 @@ def joint_parameters(joints: list[str], interface: str) -> list[ParameterSpec]:
             ),
         ]
     return specs
+
+
+SCHEMA = NodeSchema(
+    executable="joint_trajectory_controller",
+    summary="A FollowJointTrajectory action server with joint_trajectory_controller's semantics, in front of "
+    "robot_sim: it samples the goal's splines at each joint state and commands the interface "
+    "command_interfaces names.",
+    parameters=PARAMETERS,
+    dynamic_parameters=tuple(joint_parameters(["<joint>"], "velocity")),
+    dynamic_note="per joint of joints (all of the robot's when empty); the gains' defaults depend on the interface",
+    subscribes=(
+        Topic("joint_states", "sensor_msgs/msg/JointState", "The robot's q and qd."),
+        Topic("~/joint_trajectory", "trajectory_msgs/msg/JointTrajectory", "A trajectory that replaces the goal."),
+        Topic(
+            "~/follow_joint_trajectory",
+            "control_msgs/action/FollowJointTrajectory",
+            "The action MoveIt sends its plans to.",
+        ),
+    ),
+    publishes=(
+        Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per command_interfaces."),
+        Topic(
+            "~/controller_state",
+            "control_msgs/msg/JointTrajectoryControllerState",
+            "Reference, feedback, error, output.",
+        ),
+    ),
+)

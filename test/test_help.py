@@ -18,6 +18,7 @@ from processes import executable
 from graph_tools.recording.parameters import BAG_PLAY, BAG_RECORD
 from graph_tools.views.parameters import LIVE_VIEW
 from joint_controllers.parameters import SCHEMA as LQR_CONTROLLER
+from joint_controllers.trajectory_server_parameters import SCHEMA as JOINT_TRAJECTORY_CONTROLLER
 from kinematic_controller.parameters import SCHEMA as KINEMATIC_CONTROLLER
 from robot_sim.parameters import SCHEMA as ROBOT_SIM
 from task_publishers.parameters import CIRCLE, CONSTANT_POSE, JOINT_TRAJECTORY, LEMNISCATE, WAYPOINTS
@@ -37,6 +38,7 @@ SCHEMAS = {
         BAG_PLAY,
         LIVE_VIEW,
         LQR_CONTROLLER,
+        JOINT_TRAJECTORY_CONTROLLER,
     )
 }
 #: The command-line tools (argparse): what their help must name, what they read and write.
