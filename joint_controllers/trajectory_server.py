@@ -73,6 +73,7 @@ class TrajectoryServerNode(ConfiguredNode):
         super().__init__("joint_trajectory_controller", PARAMETERS, **kwargs)
         self.order = JointOrder(self.robot.joint_names)
         self.state: tuple[int, np.ndarray, np.ndarray] | None = None  # (t [ns], q, qd) of the latest joint_states
+        self.exact_sync = bool(self.get_parameter("use_sim_time").value)  # lockstep: one command per state
         self.spline: JointSpline | None = None
         self.active: ActiveGoal | None = None
         self.counts = {"goals": 0, "succeeded": 0, "aborted": 0, "canceled": 0, "refused": 0, "topic": 0}
@@ -150,6 +151,8 @@ class TrajectoryServerNode(ConfiguredNode):
             self.refuse("joint_states", str(error))
             return
         now = time_ns(message.header.stamp)
+        if self.exact_sync and self.state is not None and now == self.state[0]:
+            return  # lockstep: the sim repeating a state it has its command for; a second one would be stale
         self.state = (now, q, qd)
         if self.spline is None:
             self.spline = JointSpline.hold(now, q)

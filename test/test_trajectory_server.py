@@ -502,3 +502,20 @@ def test_the_executables_as_processes_follow_a_goal_from_an_action_client(graph,
     # of ~20 runs here, which gave 2.7 mrad (the same error profile, 3.1 times larger; not explained).
     assert error < PROCESS_TRACKING_TOLERANCE, f"{error:.3g} rad\n{logs(tmp_path)}"
     assert np.max(np.abs(q[-1] - positions[-1])) <= GOAL_TOLERANCE
+
+
+def test_in_lockstep_a_repeated_state_gets_no_second_command(graph):
+    """robot_sim repeats its state every lockstep_resend_period while no command comes, and steps
+    once per command: a second command for the same state would be applied to the next one,
+    built on a stale state. On sim time the server answers each stamp once."""
+    node = graph.add(TrajectoryServerNode, robot="two_link_planar", use_sim_time=True)
+    sent = []
+    node.command_publisher = type("Recorder", (), {"publish": lambda self, message: sent.append(message)})()
+    state = JointState(name=["joint_1", "joint_2"], position=[0.1, 0.2], velocity=[0.0, 0.0])
+    state.header.stamp = time_msg(10_000_000)
+    node.on_joint_states(state)
+    node.on_joint_states(state)  # the resend
+    assert len(sent) == 1, f"{len(sent)} commands for one state"
+    state.header.stamp = time_msg(20_000_000)
+    node.on_joint_states(state)
+    assert len(sent) == 2
