@@ -6,7 +6,7 @@ Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_s
 realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
 acrobot_realtime, message_codecs, executor_loops (default: all; the 1 kHz loop and the acrobot
 record 60 s each, the two bag benchmarks take about 35 s together, planning about 6 min,
-fuzz_ros 10-15 minutes, executor_loops about 2 min).
+fuzz_ros about 1 minute, executor_loops about 2 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
