@@ -33,6 +33,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
+	# the soak tests: a CPU hog on both cores during a 100 Hz run (test/test_cpu_overload.py)
+	$(PY) -m pytest -m soak
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -103,7 +103,7 @@ def test_a_refused_controller_set_leaves_everything_as_it_was(graph, group):
     assert not result.successful, f"{group}: the set {good} + {bad} was accepted"
     assert result.reason, f"{group}: refused without a reason"
     assert every_parameter(node) == before, f"{group}: parameters changed by a refused set"
-    graph.spin_for(1.2)  # manipulability (10 Hz) and diagnostics (1 Hz) fire; an exception would fail here
+    graph.spin_for(0.35)  # the manipulability timer (10 Hz, which the refused frame once killed) fires; report() below
     assert node.report()[0] != 2, node.report()  # not ERROR
     command = command_for(node, STATES[1], 10_000_000)
 

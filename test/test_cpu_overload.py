@@ -3,7 +3,8 @@
 watchdog trip the monitor sees is counted in robot_sim's /diagnostics; after the hog the
 commands flow at the sim's rate again and the run is converged.
 
-Marked `soak`: it loads the whole machine for 10 s (the lead may move it to `make bench`).
+Marked `soak`: it loads the whole machine for 10 s, so `make bench` runs it (`pytest -m soak`),
+not `make test`.
 """
 
 from __future__ import annotations
