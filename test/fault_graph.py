@@ -147,6 +147,9 @@ class FaultGraph:
         self.start("kinematic_controller")
         self.start(EXAMPLE.publisher)
         self.wait(lambda: self.moving(), 30, "the robot to move")
+        # The monitor discovers the controller on its own time (up to ~3 s): faults that wait for
+        # the commands to stop need it to have heard them start.
+        self.wait(lambda: self.commands, 30, "the controller's commands at the monitor")
 
     def moving(self, since: int = 0) -> bool:
         return any(np.any(state.qd != 0.0) for state in self.states[max(since, len(self.states) - 3) :])

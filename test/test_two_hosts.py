@@ -196,7 +196,10 @@ def test_example_1_across_two_hosts_converges_and_survives_a_2_s_partition(two_h
         sim_host.node("robot_sim", sim_arguments)
         _wait(lambda: any(s[1] > restarted and np.any(s[3]) for s in monitor.states[-3:]), 60, "the second run", logs)
         second = next(i for i, s in enumerate(monitor.states) if s[1] > restarted)
-        assert np.array_equal(monitor.states[second][2], q0), "the restarted sim is not at q_0"
+        # The controller may hear the new sim before the monitor does (discovery, ~0.3-3 s each):
+        # then the first state heard already moves. A state heard before the motion is at q_0.
+        if not np.any(monitor.states[second][3]):
+            assert np.array_equal(monitor.states[second][2], q0), "the restarted sim is not at q_0"
         moved = next(i for i in range(second, len(monitor.states)) if np.any(monitor.states[i][3]))
         _wait(lambda: monitor.states[-1][0] - monitor.states[moved][0] >= 0.6, 10, "0.6 s of motion", logs)
         assert error(monitor.states[-1][2]) > 1e-2, "the second run is nearly converged already"
