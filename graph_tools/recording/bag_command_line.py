@@ -13,8 +13,14 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any
+
+from rclpy.node import Node
+
+from ros_adapters.node_support import run_node
+from ros_adapters.schema import NodeSchema
 
 ROS_ARGS = "--ros-args"
 HELP = ("-h", "--help")
@@ -94,3 +100,24 @@ def with_ros2_bag_forms(
     for name, value in parameters.items():
         section += ["-p", f"{name}:={yaml_value(value)}"]
     return [*program, *ros_arguments, *section]
+
+
+def run_with_ros2_bag_forms(
+    node_factory: Callable[[], Node],
+    args: list[str] | None,
+    schema: NodeSchema,
+    build: Callable[[argparse.ArgumentParser], None],
+    to_parameters: Callable[[argparse.Namespace], dict[str, Any]],
+) -> int:
+    """main() of a bag tool: its ros2-bag forms turned into parameters, then run_node; a refused
+    command line is one line on stderr and exit 2.
+
+    args: the command line with the program first (rclpy.init's form); default sys.argv.
+    """
+    argv = sys.argv if args is None else args
+    try:
+        argv = with_ros2_bag_forms(argv, schema.executable, build, to_parameters)
+    except CommandLineError as error:
+        print(f"{schema.executable}: error: {error}", file=sys.stderr)
+        return 2
+    return run_node(node_factory, argv, schema)

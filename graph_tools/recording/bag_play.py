@@ -43,12 +43,12 @@ from rosbags.interfaces import QosDurability, QosReliability
 from rosgraph_msgs.msg import Clock
 from tqdm import tqdm
 
-from graph_tools.recording.bag_command_line import CommandLineError, with_ros2_bag_forms
+from graph_tools.recording.bag_command_line import run_with_ros2_bag_forms
 from graph_tools.recording.bag_record import message_class
 from graph_tools.recording.bags import QUEUE_DEPTH, BagReadError, open_bag
 from graph_tools.recording.parameters import BAG_PLAY, BAG_PLAY_PARAMETERS
 from ros_adapters.messages import time_msg
-from ros_adapters.node_support import ConfiguredNode, run_node
+from ros_adapters.node_support import ConfiguredNode
 
 CLOCK_TOPIC = "/clock"
 
@@ -318,18 +318,8 @@ def _play_parameters(options: argparse.Namespace) -> dict[str, Any]:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2.
-
-    args: the command line with the program first (rclpy.init's form); default sys.argv.
-    """
-    argv = sys.argv if args is None else args
-    try:
-        argv = with_ros2_bag_forms(argv, "bag_play", _play_options, _play_parameters)
-    except CommandLineError as error:
-        print(f"bag_play: error: {error}", file=sys.stderr)
-        return 2
-    return run_node(BagPlayer, argv, BAG_PLAY)
-
+    """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
+    return run_with_ros2_bag_forms(BagPlayer, args, BAG_PLAY, _play_options, _play_parameters)
 
 if __name__ == "__main__":
     raise SystemExit(main())

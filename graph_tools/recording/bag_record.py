@@ -46,10 +46,10 @@ from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Writer, WriterError
 
-from graph_tools.recording.bag_command_line import CommandLineError, with_ros2_bag_forms
+from graph_tools.recording.bag_command_line import run_with_ros2_bag_forms
 from graph_tools.recording.bags import QUEUE_DEPTH, STORAGE_PLUGINS, jazzy_typestore
 from graph_tools.recording.parameters import BAG_RECORD, BAG_RECORD_PARAMETERS
-from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, run_node
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics
 
 
 def message_class(type_name: str) -> type:
@@ -259,18 +259,8 @@ def _record_parameters(options: argparse.Namespace) -> dict[str, Any]:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Record until SIGINT/SIGTERM; destroying the node closes the bag.
-
-    args: the command line with the program first (rclpy.init's form); default sys.argv.
-    """
-    argv = sys.argv if args is None else args
-    try:
-        argv = with_ros2_bag_forms(argv, "bag_record", _record_options, _record_parameters)
-    except CommandLineError as error:
-        print(f"bag_record: error: {error}", file=sys.stderr)
-        return 2
-    return run_node(BagRecorder, argv, BAG_RECORD)
-
+    """Record until SIGINT/SIGTERM; destroying the node closes the bag."""
+    return run_with_ros2_bag_forms(BagRecorder, args, BAG_RECORD, _record_options, _record_parameters)
 
 if __name__ == "__main__":
     raise SystemExit(main())
