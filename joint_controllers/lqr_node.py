@@ -79,7 +79,7 @@ class LqrControllerNode(ConfiguredNode):
         except MessageRejected as error:
             self.rejected_states += 1
             self.last_rejection = f"joint_states: {error}"
-            self.get_logger().warning(f"joint_states refused: {error}", throttle_duration_sec=1.0)
+            self.refusal_warnings.warning(f"joint_states refused: {error}")  # decided before rclpy's slow logger
             return
         stamp = time_ns(message.header.stamp)
         if self.exact_sync and stamp == self.last_answered_ns:

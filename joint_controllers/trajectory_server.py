@@ -286,7 +286,7 @@ class TrajectoryServerNode(ConfiguredNode):
     def refuse(self, source: str, reason: str) -> None:
         self.counts["refused"] += 1
         self.last_refusal = f"{source}: {reason}"
-        self.get_logger().warning(f"{source} refused: {reason}", throttle_duration_sec=1.0)
+        self.refusal_warnings.warning(f"{source} refused: {reason}")  # decided before rclpy's slow logger
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {

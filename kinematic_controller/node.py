@@ -35,7 +35,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from control_core.control.assembly import build_controller, task_settings
 from control_core.control.control_law import KinematicControlLaw
-from control_core.control.controller_step import ControllerStep, CycleResult, InvalidState
+from control_core.control.controller_step import ControllerStep, CycleResult
 from control_core.control.failure_detection import RecoveringLaw
 from control_core.control.supervision import Supervisor
 from control_core.model.manipulability import frame_manipulability
@@ -93,7 +93,6 @@ class KinematicControllerNode(ConfiguredNode):
         self.state_interval = 0.0  # [s] between the last two states
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
-        self.last_rejection = ""
         self.internal_errors = InternalErrors(self)
         self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output_interface}_commands", 10)
         self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
@@ -150,17 +149,12 @@ class KinematicControllerNode(ConfiguredNode):
         return None if self.last_cycle is None else self.last_cycle.task_value
 
     # Inputs ------------------------------------------------------------------------------
-    def _refuse(self, topic: str, reason: str) -> None:
-        self.rejected[topic] += 1
-        self.last_rejection = f"{topic}: {reason}"
-        self.refusal_warnings.warning(f"{topic} refused: {reason}")
-
     def on_joint_states(self, message: JointState) -> None:
         try:
             q = self.joint_order.positions(message)
             qd = self.joint_order.velocities(message) if self.output_interface == "effort" else None
         except MessageRejected as error:
-            self._refuse("joint_states", str(error))
+            self.refuse_input("joint_states", str(error))
             return
         stamp = time_ns(message.header.stamp)
         if self.exact_sync and self.last_answered_ns is not None:
@@ -209,7 +203,7 @@ class KinematicControllerNode(ConfiguredNode):
                 raise MessageRejected("this controller's task is not the joint task (task:=joint)")
             samples = joint_reference_samples(message, self.robot.joint_names)
         except MessageRejected as error:
-            self._refuse(JOINT_REFERENCE, str(error))
+            self.refuse_input(JOINT_REFERENCE, str(error))
             return
         self._take_samples(JOINT_REFERENCE, samples)
 
@@ -226,7 +220,7 @@ class KinematicControllerNode(ConfiguredNode):
                 raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
             samples = reference_samples(message)
         except MessageRejected as error:
-            self._refuse(REFERENCE, str(error))
+            self.refuse_input(REFERENCE, str(error))
             return
         self._take_samples(REFERENCE, samples)
 
@@ -238,7 +232,7 @@ class KinematicControllerNode(ConfiguredNode):
                 raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
             self.constant_target = pose_reference(message.pose)
         except MessageRejected as error:
-            self._refuse(TARGET_POSE, str(error))
+            self.refuse_input(TARGET_POSE, str(error))
             return
         self.source = TARGET_POSE
         self.try_compute()
@@ -268,9 +262,6 @@ class KinematicControllerNode(ConfiguredNode):
                 self.controller = build_controller(self.robot, self.parameter_values, q)
                 self.get_logger().info(f"{self.controller!r}")
             result = self.controller.compute(self.kinematics, reference, seconds(stamp), qd)
-        except InvalidState as error:
-            self._refuse("joint_states", f"no command for this state: {error}")
-            return
         except Exception:  # not the input's fault: a bug; stop the robot for this cycle
             self.internal_errors.record("the control cycle")
             self._answered(stamp, self._stop_command(q, qd))

@@ -157,6 +157,8 @@ class ConfiguredNode(Node):
     def __init__(self, name: str, specs: Sequence[ParameterSpec], **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.refusal_warnings = RefusalWarnings(self.get_logger())  # each reason once, a repeat every 10 s
+        self.rejected: dict[str, int] = {}  # refused messages per input (refuse_input)
+        self.last_rejection = ""
         self._specs: dict[str, ParameterSpec] = {}  # filled by _declare
         self.parameter_values: dict[str, Any] = {}
         self._declare(specs)
@@ -167,6 +169,13 @@ class ConfiguredNode(Node):
             raise ValueError("; ".join(reasons))
         self.configure(dict(self.parameter_values))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def refuse_input(self, topic: str, reason: str) -> None:
+        """A message on `topic` refused for `reason`: counted in `rejected`, kept as the last
+        rejection for /diagnostics, and logged as RefusalWarnings allows."""
+        self.rejected[topic] = self.rejected.get(topic, 0) + 1
+        self.last_rejection = f"{topic}: {reason}"
+        self.refusal_warnings.warning(f"{topic} refused: {reason}")
 
     def _declare(self, specs: Sequence[ParameterSpec]) -> None:
         """Declare each spec's parameter with a value: the override given, else the default."""

@@ -27,10 +27,6 @@ from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
 
 
-class InvalidState(ValueError):
-    """A state the step cannot take (wrong size, not finite): the input's fault, with the reason."""
-
-
 class CycleResult(NamedTuple):
     """What one controller cycle computed.
 
@@ -88,11 +84,11 @@ class ControllerStep:
     ) -> CycleResult:
         """The cycle at the state `kinematics` was updated at (q), the reference sample and t [s].
 
-        qd [rad/s] is the measured velocity, used by the effort output only. Raises
-        InvalidState for a q or qd that is not n finite numbers; any other exception is a bug.
+        qd [rad/s] is the measured velocity, used by the effort output only. q and qd are
+        taken as n finite numbers: the adapters refuse any other state before it gets here
+        (ros_adapters.joint_order), so the hot path does not check them twice.
         """
         q = kinematics.q
-        self._check_state(kinematics.robot.nq, q, qd)
         if self.recovery is None:
             step = self.law.compute(kinematics, reference)
         else:
@@ -110,14 +106,6 @@ class ControllerStep:
     def stop(self, q: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
         """The command that stops the robot at the measured state for one cycle (Output.stop)."""
         return self.output.stop(q, qd)
-
-    @staticmethod
-    def _check_state(n: int, q: np.ndarray, qd: np.ndarray | None) -> None:
-        for name, values in (("q", q), ("qd", qd)):
-            if values is None:
-                continue
-            if values.shape != (n,) or not np.all(np.isfinite(values)):
-                raise InvalidState(f"{name} must be {n} finite numbers, got {np.asarray(values).tolist()}")
 
     def __repr__(self) -> str:
         parts = [repr(self.recovery if self.recovery is not None else self.law)]

@@ -56,7 +56,6 @@ class LiveViewNode(ConfiguredNode):
         self.pending_targets: list[PoseReference] = []
         self.states = self.updates = 0
         self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0}
-        self.last_rejection = ""
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
@@ -82,16 +81,11 @@ class LiveViewNode(ConfiguredNode):
                 raise ValueError(f"path_length must be at least 2, got {values['path_length']}")
             self.robot, self.end_effector_frame = robot, end_effector_frame
 
-    def _refuse(self, topic: str, reason: str) -> None:
-        self.rejected[topic] += 1
-        self.last_rejection = f"{topic}: {reason}"
-        self.refusal_warnings.warning(f"{topic} refused: {reason}")
-
     def on_joint_states(self, message: JointState) -> None:
         try:
             self.pending_positions = self.joint_order.positions(message)
         except MessageRejected as error:
-            self._refuse("joint_states", str(error))
+            self.refuse_input("joint_states", str(error))
             return
         self.states += 1
 
@@ -99,13 +93,13 @@ class LiveViewNode(ConfiguredNode):
         try:
             self.pending_targets += [sample for _, sample in reference_samples(message)]
         except MessageRejected as error:
-            self._refuse("reference", str(error))
+            self.refuse_input("reference", str(error))
 
     def on_target_pose(self, message: PoseStamped) -> None:
         try:
             self.pending_targets.append(pose_reference(message.pose))
         except MessageRejected as error:
-            self._refuse("target_pose", str(error))
+            self.refuse_input("target_pose", str(error))
 
     def update(self) -> None:
         """Draw what came since the last update: the newest q, every target sample's position."""
