@@ -380,6 +380,11 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, sc
         print(f"error: {error}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # Ctrl-C while the node is still starting (it may publish before its constructor
+        # returns): a shutdown like one during the spin, not a crash.
+        rclpy.try_shutdown()
+        return 0
     executor = EventsExecutor()
     executor.add_node(node)
     gc.freeze()  # the start-up objects are long-lived; keep the collector off them
