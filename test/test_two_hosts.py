@@ -191,17 +191,19 @@ def test_example_1_across_two_hosts_converges_and_survives_a_2_s_partition(two_h
 
         # The partition, in a second run: the sim restarted at q_0. The sim's stamps (time.time) tell
         # runs and phases apart: the monitor may take a state late, after a backlog of old ones.
+        # The controller is restarted only once the monitor hears the new sim (each discovers it
+        # on its own time, 0.3-3 s), so the monitor sees the second run from its start.
         sim_host.kill("robot_sim")
+        control_host.kill("kinematic_controller")
         restarted = time.time_ns()
         sim_host.node("robot_sim", sim_arguments)
-        _wait(lambda: any(s[1] > restarted and np.any(s[3]) for s in monitor.states[-3:]), 60, "the second run", logs)
+        _wait(lambda: any(s[1] > restarted for s in monitor.states[-3:]), 60, "the restarted sim's states", logs)
         second = next(i for i, s in enumerate(monitor.states) if s[1] > restarted)
-        # The controller may hear the new sim before the monitor does (discovery, ~0.3-3 s each):
-        # then the first state heard already moves. A state heard before the motion is at q_0.
-        if not np.any(monitor.states[second][3]):
-            assert np.array_equal(monitor.states[second][2], q0), "the restarted sim is not at q_0"
+        assert np.array_equal(monitor.states[second][2], q0), "the restarted sim is not at q_0"
+        control_host.node("kinematic_controller", ros_args(**EXAMPLE.controller))
+        _wait(lambda: any(s[1] > restarted and np.any(s[3]) for s in monitor.states[-3:]), 60, "the second run", logs)
         moved = next(i for i in range(second, len(monitor.states)) if np.any(monitor.states[i][3]))
-        _wait(lambda: monitor.states[-1][0] - monitor.states[moved][0] >= 0.6, 10, "0.6 s of motion", logs)
+        _wait(lambda: monitor.states[-1][1] - monitor.states[moved][1] >= 0.6e9, 10, "0.6 s of motion", logs)
         assert error(monitor.states[-1][2]) > 1e-2, "the second run is nearly converged already"
         ip("-n", SIM_HOST, "link", "set", SIM_LINK, "down")
         cut, cut_wall = time.time_ns(), time.monotonic()
