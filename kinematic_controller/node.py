@@ -18,6 +18,9 @@ take is refused input; any other exception in a cycle is a bug: logged with its 
 counted as `internal_errors` in /diagnostics (ERROR while the last cycle failed), and the
 robot is sent the step's stop command for that cycle (Output.stop: zero velocity, the
 measured q held, or the braking gravity-holding torque).
+
+MoveIt Servo's inputs, `~/delta_twist_cmds` and `~/delta_joint_cmds`, take over from the task
+while fresh and hold the robot where it stopped after (kinematic_controller/servo_inputs.py).
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from control_core.references.pose_reference import PoseReference
 from control_core.references.reference_buffer import ReferenceBuffer
 from control_core.time import seconds
 from kinematic_controller.parameters import PARAMETERS, SCHEMA, task_parameters
+from kinematic_controller.servo_inputs import ServoInputs
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import (
     MessageRejected,
@@ -72,7 +76,7 @@ TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_ref
 NEW_STREAM_GAP = 0.5  # [s]
 
 
-class KinematicControllerNode(ConfiguredNode):
+class KinematicControllerNode(ServoInputs, ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.controller: ControllerStep | None = None
         self.start_positions: np.ndarray | None = None
@@ -106,6 +110,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.create_timer(
             1.0 / self.parameter_values["manipulability_rate"], self.publish_manipulability, clock=rclpy.clock.Clock()
         )
+        self.init_servo_inputs()
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"{self.controller!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
 
@@ -183,6 +188,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.controller = build_controller(self.robot, self.parameter_values, None)  # a fresh output
         self.last_cycle = None
         self.phase = "waiting"
+        self.servo_reset()
 
     def _take_samples(self, source: str, samples: list[tuple[int, object]]) -> None:
         if self.source != source:
@@ -190,6 +196,7 @@ class KinematicControllerNode(ConfiguredNode):
         for time, sample in samples:
             self.references.add(time, sample)
         self.source = source
+        self.task_target_arrived()
         self.try_compute()
 
     @property
@@ -235,6 +242,7 @@ class KinematicControllerNode(ConfiguredNode):
             self.refuse_input(TARGET_POSE, str(error))
             return
         self.source = TARGET_POSE
+        self.task_target_arrived()
         self.try_compute()
 
     # The control cycle ---------------------------------------------------------------------
@@ -250,25 +258,29 @@ class KinematicControllerNode(ConfiguredNode):
         if self.pending_state is None:
             return
         stamp, q, qd = self.pending_state
-        reference = self.reference_for(stamp)
-        if reference is None:
+        servo = self.servo_engaged(seconds(stamp))  # a fresh Servo command, or the hold after one
+        reference = None if servo else self.reference_for(stamp)
+        if reference is None and not servo:
             return
         self.pending_state = None
         if self.start_positions is None:
             self.start_positions = q
         try:
             self.kinematics.update(q)
-            if self.controller is None:  # a task takes its offset from this first state (start_positions)
-                self.controller = build_controller(self.robot, self.parameter_values, q)
-                self.get_logger().info(f"{self.controller!r}")
-            result = self.controller.compute(self.kinematics, reference, seconds(stamp), qd)
+            if servo:
+                result, step = self.servo_cycle(stamp, qd)
+            else:
+                if self.controller is None:  # a task takes its offset from this first state (start_positions)
+                    self.controller = build_controller(self.robot, self.parameter_values, q)
+                    self.get_logger().info(f"{self.controller!r}")
+                result, step = self.controller.compute(self.kinematics, reference, seconds(stamp), qd), self.controller
         except Exception:  # not the input's fault: a bug; stop the robot for this cycle
             self.internal_errors.record("the control cycle")
             self._answered(stamp, self._stop_command(q, qd))
             return
         self.internal_errors.cleared()
         self._answered(stamp, result.command)
-        self.error_publisher.publish(float_array(result.task_value, ",".join(self.law.task.component_names)))
+        self.error_publisher.publish(float_array(result.task_value, ",".join(step.law.task.component_names)))
         self._log_transitions(self.last_cycle, result, stamp)
         self.last_cycle = result
         self.cycles += 1
@@ -340,6 +352,7 @@ class KinematicControllerNode(ConfiguredNode):
             "internal_errors": self.internal_errors.count,
             "last_internal_error": self.internal_errors.last,
         }
+        servo_warnings = self.servo_diagnostics(values)
         if self.internal_errors.failing:
             return ERROR, f"internal error in the last cycle, robot sent a stop: {self.internal_errors.last}", values
         if self.last_cycle is None:
@@ -350,7 +363,7 @@ class KinematicControllerNode(ConfiguredNode):
         values["max_abs_task_error"] = f"{largest:.6g}"
         if self.last_manipulability is not None:
             values["manipulability"] = f"{self.last_manipulability:.6g}"
-        warnings = []  # most urgent first; every part's values are reported whatever the status
+        warnings = servo_warnings  # most urgent first; every part's values are reported whatever the status
         if self.supervisor is not None:
             values["supervisor_stops"] = self.supervisor.stop_count
             if cycle.verdict is not None and not cycle.verdict.allowed:

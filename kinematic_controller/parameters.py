@@ -125,6 +125,27 @@ PARAMETERS = ROBOT_PARAMETERS + (
         "Supervision: frames kept clear of the obstacles; empty: the end effector.",
         empty_type=Parameter.Type.STRING_ARRAY,
     ),
+    ParameterSpec(
+        "incoming_command_timeout",
+        0.1,
+        "MoveIt Servo's: a command on ~/delta_twist_cmds or ~/delta_joint_cmds is followed this long after its "
+        "stamp [s]; then the robot holds where it stopped.",
+        minimum=1e-3,
+        maximum=60.0,
+    ),
+    ParameterSpec(
+        "command_in_type",
+        "speed_units",
+        "MoveIt Servo's: speed_units (m/s, rad/s) or unitless (components in [-1, 1] times scale.*).",
+        choices=("speed_units", "unitless"),
+    ),
+    ParameterSpec("scale.linear", 0.4, "Unitless twists: the linear speed of 1 [m/s].", minimum=0.0, maximum=100.0),
+    ParameterSpec(
+        "scale.rotational", 0.8, "Unitless twists: the angular speed of 1 [rad/s].", minimum=0.0, maximum=100.0
+    ),
+    ParameterSpec(
+        "scale.joint", 0.5, "Unitless joint jogs: the joint speed of 1 [rad/s or m/s].", minimum=0.0, maximum=100.0
+    ),
 )
 
 
@@ -177,11 +198,14 @@ SCHEMA = NodeSchema(
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "Pose, twist, acceleration samples."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target, zero feedforward."),
         Topic("joint_reference", "trajectory_msgs/msg/JointTrajectory", "q_d(t) and derivatives, for task joint."),
+        Topic("~/delta_twist_cmds", "geometry_msgs/msg/TwistStamped", "Servo: the tool's twist in header.frame_id."),
+        Topic("~/delta_joint_cmds", "control_msgs/msg/JointJog", "Servo: velocities of the joints named."),
     ),
     publishes=(
         Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per output_interface."),
         Topic("task_error", COMMANDS, "r(q, t) each cycle; layout.dim[0].label names the components."),
         Topic("manipulability", COMMANDS, "[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v."),
+        Topic("~/status", "std_msgs/msg/Int8", "MoveIt Servo's StatusCode, each servo cycle."),
         Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Law, convergence, refusals, 1 Hz."),
     ),
 )

@@ -98,7 +98,14 @@ def test_bad_states_and_targets_are_refused_counted_and_change_nothing(graph):
     for message in (other_tool, empty, infinite):
         probe.references.publish(message)
     graph.spin_until(lambda: sum(controller.rejected.values()) == 9, 5, "9 refusals")
-    assert controller.rejected == {"joint_states": 3, "reference": 3, "target_pose": 3, "joint_reference": 0}
+    assert controller.rejected == {
+        "joint_states": 3,
+        "reference": 3,
+        "target_pose": 3,
+        "joint_reference": 0,
+        "delta_twist_cmds": 0,
+        "delta_joint_cmds": 0,
+    }
     assert controller.source == "target_pose" and controller.constant_target is not None
     assert not probe.commands, "a bad input produced a command"
     probe.states.publish(state(q))

@@ -27,11 +27,12 @@ from control_core.control.failure_detection import RecoveringLaw, StallDetector
 from control_core.control.joint_control import ComputedTorqueControl
 from control_core.control.outputs import EffortOutput, Output, PositionOutput, VelocityOutput
 from control_core.control.priorities import JointCentring, LimitDistance, Manipulability, PrioritizedControlLaw
+from control_core.control.servo import FramePoseTask
 from control_core.control.singularity import AdaptiveDamping, damped_law
 from control_core.control.supervision import Sphere, Supervisor
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel, RobotModelError
-from control_core.tasks import Task
+from control_core.tasks import JointTask, Task
 
 
 def task_settings(values: dict[str, Any]) -> list[TaskSettings]:
@@ -172,3 +173,27 @@ def build_controller(
         return None
     velocity_limit = robot.velocity_limit if values["limit_velocity"] else None
     return ControllerStep(law, output, velocity_limit, supervisor, build_recovery(values, law))
+
+
+def build_servo_steps(
+    robot: RobotModel, values: dict[str, Any], output: Output, supervisor: Supervisor | None
+) -> tuple[ControllerStep, ControllerStep]:
+    """The steps that track Servo-style targets (control_core.control.servo): a twist's moving pose
+    (FramePoseTask on end_effector_frame) and a jog's moving q_d (the joint task).
+
+    Each has the controller's own F, damping rule (singularity_robust included) and velocity
+    limit, and shares `output` and `supervisor` with the task's step, so the position or effort
+    integral goes on across a switch between them and the supervisor's stops are counted once.
+    No failure detection: its random motion is no answer to a teleoperator.
+    """
+    end_effector_frame = values["end_effector_frame"] or robot.default_end_effector
+    shape = (values["sharpness"], values["exponent"])
+    control_function = make_control_function(
+        values["control_function"], values["gain"], values["saturation"], values["tolerance"], *shape
+    )
+    velocity_limit = robot.velocity_limit if values["limit_velocity"] else None
+    steps = []
+    for task in (FramePoseTask(robot, end_effector_frame), JointTask(robot)):
+        law = _law_kind(robot, values, task, control_function, end_effector_frame)
+        steps.append(ControllerStep(law, output, velocity_limit, supervisor))
+    return steps[0], steps[1]

@@ -1,0 +1,229 @@
+"""kinematic_controller driven as MoveIt Servo's clients drive it: a teleop node publishes
+TwistStamped on ~/delta_twist_cmds or JointJog on ~/delta_joint_cmds, in lockstep with robot_sim
+(the controller on sim time), so each run is exact and reproducible.
+
+Every figure is measured from the sim's joint_states through pinocchio's own forward
+kinematics (not the controller's code): the tool's speed against the commanded one, its
+distance from the commanded line, and the sim time from the last command to the stop.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Int8
+
+from control_core.model.robot_model import RobotModel
+from ros_adapters.messages import time_msg, time_ns
+
+JointJog = pytest.importorskip("control_msgs.msg").JointJog
+from kinematic_controller.node import KinematicControllerNode  # noqa: E402
+from robot_sim.node import RobotSimNode  # noqa: E402
+
+NS = 1_000_000_000
+WAIT = 60.0  # every wait's bound [s of wall time]; the machine may be loaded
+DT = 0.01  # the sim's step [s]
+TIMEOUT = 0.1  # incoming_command_timeout's default [s]
+#: A KR5 configuration well away from its singularities (sigma_min of J = 0.227).
+START = [1.57, -1.2, 0.3, 0.2, 0.8, 0.1]
+#: Chiaverini's form: the exact J^+ wherever sigma_min >= damping_threshold, damping only near a
+#: singularity; the constant eps = 1e-3 passes sigma^2 / (sigma^2 + eps) = 98 % of the rate along
+#: START's weakest direction (sigma_min 0.227) until the feedback makes up the lag.
+EXACT = {"singularity_robust": True, "damping": 0.0}
+
+
+class Teleop:
+    """robot_sim (lockstep) + kinematic_controller (sim time) + a teleop node that answers each state
+    with the command while `commanding` is set, stamped with that state's time."""
+
+    def __init__(self, graph, start=START, **controller) -> None:
+        self.graph = graph
+        self.model = RobotModel.shipped("kuka_kr5")
+        self.data = self.model.model.createData()
+        self.frame = self.model.frame_id("tool0")
+        self.states: dict[int, np.ndarray] = {}
+        self.latest_ns = -1
+        self.statuses: list[int] = []
+        self.command: TwistStamped | JointJog | None = None
+        self.last_command_ns: int | None = None
+        self.until_ns = -1
+        node = graph.node("teleop")
+        node.create_subscription(JointState, "joint_states", self._on_state, 100)
+        node.create_subscription(Int8, "/kinematic_controller/status", lambda m: self.statuses.append(m.data), 100)
+        self.twists = node.create_publisher(TwistStamped, "/kinematic_controller/delta_twist_cmds", 10)
+        self.jogs = node.create_publisher(JointJog, "/kinematic_controller/delta_joint_cmds", 10)
+        self.sim = graph.add(
+            RobotSimNode, mode="lockstep", robot="kuka_kr5", publish_tf=False, initial_positions=list(start)
+        )
+        self.controller = graph.add(KinematicControllerNode, use_sim_time=True, robot="kuka_kr5", **controller)
+        # the sim resends its state until answered; the controller answers each stamp once
+        graph.spin_until(lambda: self.controller.pending_state is not None, WAIT, "the controller's first state")
+
+    def _on_state(self, message: JointState) -> None:
+        stamp = time_ns(message.header.stamp)
+        self.states[stamp] = np.array(message.position)
+        self.latest_ns = max(self.latest_ns, stamp)
+        if self.command is not None and stamp <= self.until_ns:
+            self._publish(stamp)
+
+    def _publish(self, stamp: int) -> None:
+        self.command.header.stamp = time_msg(stamp)
+        (self.twists if isinstance(self.command, TwistStamped) else self.jogs).publish(self.command)
+        self.last_command_ns = stamp
+
+    def stream(self, command: TwistStamped | JointJog, duration: float, after: float = 0.5) -> int:
+        """Command from the latest state for `duration` s of sim time, then stop; run `after` s more.
+        Returns the first command's stamp."""
+        self.command, start = command, self.latest_ns
+        self.until_ns = start + round(duration * NS)
+        self._publish(start)
+        end = self.until_ns + round(after * NS)
+        self.graph.spin_until(lambda: self.latest_ns >= end, WAIT, f"sim time {end / NS:.2f} s")
+        self.command = None
+        return start
+
+    def tool(self, q: np.ndarray) -> pin.SE3:
+        pin.framesForwardKinematics(self.model.model, self.data, q)
+        return self.data.oMf[self.frame].copy()
+
+    def between(self, start_ns: int, end_ns: int) -> tuple[np.ndarray, list[np.ndarray]]:
+        stamps = sorted(s for s in self.states if start_ns <= s <= end_ns)
+        return np.array([(s - start_ns) / NS for s in stamps]), [self.states[s] for s in stamps]
+
+
+def twist(linear, angular=(0.0, 0.0, 0.0), frame: str = "base_link") -> TwistStamped:
+    message = TwistStamped()
+    message.header.frame_id = frame
+    message.twist.linear.x, message.twist.linear.y, message.twist.linear.z = map(float, linear)
+    message.twist.angular.x, message.twist.angular.y, message.twist.angular.z = map(float, angular)
+    return message
+
+
+def line_figures(teleop: Teleop, start_ns: int, velocity: np.ndarray) -> tuple[float, float, float, float]:
+    """Speed error (over the run, and the worst step) [fraction], deviation from the line [m], rotation [rad]."""
+    times, positions = teleop.between(start_ns, teleop.last_command_ns + round(DT * NS))
+    poses = [teleop.tool(q) for q in positions]
+    points = np.array([pose.translation for pose in poses])
+    speed = np.linalg.norm(points[-1] - points[0]) / times[-1]
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1) / np.diff(times)
+    direction = velocity / np.linalg.norm(velocity)
+    offsets = points - points[0]
+    deviation = np.max(np.linalg.norm(offsets - np.outer(offsets @ direction, direction), axis=1))
+    rotation = max(np.linalg.norm(pin.log3(pose.rotation @ poses[0].rotation.T)) for pose in poses)
+    along = (points[-1] - points[0]) @ direction
+    assert along > 0.0, "the tool moved the other way"
+    target = np.linalg.norm(velocity)
+    return abs(speed / target - 1.0), float(np.max(np.abs(steps / target - 1.0))), float(deviation), rotation
+
+
+def time_to_stop(teleop: Teleop) -> float:
+    """Sim seconds from the last command's stamp to the first state from which q no longer changes."""
+    stamps = sorted(s for s in teleop.states if s >= teleop.last_command_ns)
+    moving = [s for a, s in itertools.pairwise(stamps) if np.max(np.abs(teleop.states[s] - teleop.states[a])) > 1e-12]
+    assert stamps[-1] - (moving[-1] if moving else stamps[0]) >= 0.3 * NS, "the robot did not stay stopped"
+    return ((moving[-1] if moving else stamps[0]) - teleop.last_command_ns) / NS
+
+
+@pytest.mark.parametrize(("frame", "linear"), [("base_link", (0.0, 0.1, 0.0)), ("tool0", (0.0, 0.0, 0.1))])
+def test_a_twist_stream_moves_the_tool_along_a_line_at_the_commanded_speed_and_stops_on_timeout(graph, frame, linear):
+    teleop = Teleop(graph, **EXACT)
+    start_pose = teleop.tool(teleop.states[teleop.latest_ns])
+    start = teleop.stream(twist(linear, frame=frame), duration=1.0)
+    world = np.array(linear) if frame == "base_link" else start_pose.rotation @ np.array(linear)
+    speed_error, step_error, deviation, rotation = line_figures(teleop, start, world)
+    stop = time_to_stop(teleop)
+    print(
+        f"twist {linear} in {frame}: speed error {100 * speed_error:.3g} % (worst step {100 * step_error:.3g} %), "
+        f"line deviation {deviation:.3g} m, rotation {rotation:.3g} rad, stopped {stop:.3f} s after the last command"
+    )
+    assert speed_error < 0.01 and step_error < 0.01
+    assert deviation < 1e-4 and rotation < 1e-3
+    assert TIMEOUT - DT <= stop <= TIMEOUT + 2 * DT, "it stops once the command is older than the timeout"
+    assert teleop.controller.servo_mode == "holding"
+    assert set(teleop.statuses) == {0}, "NO_WARNING all along, far from singularities and bounds"
+
+
+def test_a_joint_jog_moves_one_joint_at_the_commanded_velocity_and_holds_the_others(graph):
+    teleop = Teleop(graph)
+    jog = JointJog(joint_names=["joint_a3"], velocities=[0.2])
+    start = teleop.stream(jog, duration=1.0)
+    times, positions = teleop.between(start, teleop.last_command_ns + round(DT * NS))
+    q = np.array(positions)
+    rate = (q[-1, 2] - q[0, 2]) / times[-1]
+    others = np.max(np.abs(np.delete(q - q[0], 2, axis=1)))
+    stop = time_to_stop(teleop)
+    print(f"jog joint_a3 at 0.2 rad/s: {rate:.6g} rad/s, others moved {others:.3g} rad, stopped after {stop:.3f} s")
+    assert rate == pytest.approx(0.2, rel=0.01)
+    assert others < 1e-9
+    assert TIMEOUT - DT <= stop <= TIMEOUT + 2 * DT
+
+
+def test_a_stale_stream_ends_in_a_hold_that_an_old_target_does_not_end_but_a_new_one_does(graph):
+    from geometry_msgs.msg import PoseStamped
+
+    teleop = Teleop(graph)
+    node = graph.node("task_user")
+    targets = node.create_publisher(PoseStamped, "target_pose", 10)
+    teleop.stream(twist((0.05, 0.0, 0.0)), duration=0.3, after=0.3)
+    held = teleop.states[teleop.latest_ns]
+    teleop.graph.spin_for(0.2)
+    np.testing.assert_array_equal(teleop.states[teleop.latest_ns], held)  # holds, does not jump back
+    goal = teleop.tool(held)
+    message = PoseStamped()
+    message.header.frame_id = "base_link"
+    message.pose.position.x, message.pose.position.y, message.pose.position.z = goal.translation - [0.05, 0.0, 0.0]
+    quaternion = pin.Quaternion(goal.rotation)
+    message.pose.orientation.x, message.pose.orientation.y = quaternion.x, quaternion.y
+    message.pose.orientation.z, message.pose.orientation.w = quaternion.z, quaternion.w
+    targets.publish(message)
+    teleop.graph.spin_until(lambda: teleop.controller.servo_mode == "off", WAIT, "the task taking over")
+    end = teleop.latest_ns + 3 * NS
+    teleop.graph.spin_until(lambda: teleop.latest_ns >= end, WAIT, "3 s of the task")
+    error = np.linalg.norm(teleop.tool(teleop.states[teleop.latest_ns]).translation - (goal.translation - [0.05, 0, 0]))
+    assert error < 1e-3, f"the new target is reached: {error:.3g} m off"
+
+
+def test_bad_servo_commands_are_refused_with_a_reason_and_counted_and_change_nothing(graph):
+    teleop = Teleop(graph)
+    controller = teleop.controller
+    cases = [
+        (twist((float("nan"), 0.0, 0.0)), "delta_twist_cmds", "not finite"),
+        (twist((0.1, 0.0, 0.0), frame="no_such_frame"), "delta_twist_cmds", "no_such_frame"),
+        (JointJog(joint_names=["joint_z"], velocities=[0.1]), "delta_joint_cmds", "unknown joint"),
+        (JointJog(joint_names=["joint_a1", "joint_a2"], velocities=[0.1]), "delta_joint_cmds", "1 velocities"),
+    ]
+    before = teleop.states[teleop.latest_ns]
+
+    def refused() -> int:
+        return controller.rejected["delta_twist_cmds"] + controller.rejected["delta_joint_cmds"]
+
+    for count, (message, topic, words) in enumerate(cases, start=1):
+        message.header.stamp = time_msg(teleop.latest_ns)
+        (teleop.twists if isinstance(message, TwistStamped) else teleop.jogs).publish(message)
+        graph.spin_until(lambda count=count: refused() >= count, WAIT, f"the refusal of {words}")
+        assert controller.last_rejection.startswith(topic) and words in controller.last_rejection
+        print(controller.last_rejection)
+    assert controller.servo_command is None and controller.servo_mode == "off"
+    np.testing.assert_array_equal(teleop.states[teleop.latest_ns], before)
+    graph.spin_until(lambda: teleop.statuses.count(-1) >= len(cases), WAIT, "INVALID on ~/status")
+    teleop.stream(twist((0.0, 0.05, 0.0)), duration=0.2)  # alive: the next good command moves it
+    moved = teleop.tool(teleop.states[teleop.latest_ns]).translation - teleop.tool(before).translation
+    assert np.linalg.norm(moved) > 5e-3
+
+
+def test_near_the_wrist_singularity_the_status_reports_it_on_the_topic_and_in_words(graph):
+    """Joint a5 at 0.1 rad: sigma_min of the tool's J is 0.0296, under damping_threshold 0.05."""
+    teleop = Teleop(graph, start=[1.57, -1.2, 0.3, 0.0, 0.1, 0.0], singularity_robust=True)
+    teleop.stream(twist((0.0, 0.05, 0.0)), duration=0.3, after=0.0)
+    codes = sorted(set(teleop.statuses))
+    values: dict = {}
+    warnings = teleop.controller.servo_diagnostics(values)
+    print(f"statuses {codes}; /diagnostics servo_status: {values['servo_status']}")
+    assert set(codes) & {1, 2, 3}, f"a singularity code among {codes}"
+    assert values["servo_input"] == "twist"
+    assert teleop.statuses[-1] in (1, 2, 3) and warnings and "singularity" in warnings[0]
