@@ -31,6 +31,27 @@ def joint_tolerances(tolerances: Sequence[object]) -> list[JointTolerance]:
     return [JointTolerance(t.name, float(t.position), float(t.velocity)) for t in tolerances]
 
 
+def unsupported_parts(goal: object) -> str | None:
+    """Why a FollowJointTrajectory goal asks what this controller cannot do, or None.
+
+    ROS 2's JTC reads `trajectory` alone and drops a goal's multi_dof_trajectory and component
+    tolerances without a word; this controller refuses such a goal (INVALID_GOAL) with the
+    reason instead, so a client never believes a motion or a check ran that did not.
+    Acceleration tolerances are accepted and, as JTC without an acceleration state interface,
+    not checked (joint_states carries no accelerations).
+    """
+    multi_dof = goal.multi_dof_trajectory
+    if multi_dof.points or multi_dof.joint_names:
+        return (
+            f"multi_dof_trajectory (joints {list(multi_dof.joint_names)}, {len(multi_dof.points)} points) "
+            "is not supported: this controller drives single-DOF joints through `trajectory` only"
+        )
+    for field in ("component_path_tolerance", "component_goal_tolerance"):
+        if getattr(goal, field):
+            return f"{field} is not supported (multi-DOF joints): give per-joint path_tolerance / goal_tolerance"
+    return None
+
+
 def fill_point(
     point: JointTrajectoryPoint,
     positions: np.ndarray,

@@ -42,7 +42,13 @@ from control_core.references.joint_reference import JointReference
 from control_core.references.joint_splines import JointSpline
 from control_core.references.trajectory_goal import ControlledJoints, GoalError, GoalRefused, plan
 from control_core.time import seconds
-from joint_controllers.trajectory_messages import fill_point, fill_tracking, joint_tolerances, trajectory_points
+from joint_controllers.trajectory_messages import (
+    fill_point,
+    fill_tracking,
+    joint_tolerances,
+    trajectory_points,
+    unsupported_parts,
+)
 from joint_controllers.trajectory_server_parameters import (
     COMMAND_INTERFACES,
     DEFAULT_GAINS,
@@ -142,6 +148,7 @@ class TrajectoryServerNode(ConfiguredNode):
         self.default_tolerances = tolerances
         self.feedback_period_ns = round(1e9 / values["action_monitor_rate"])
         self.stop_duration_ns = round(values["stop_duration"] * 1e9)
+        self.interpolation = values["interpolation_method"]
 
     # The control cycle ----------------------------------------------------------------
     def on_joint_states(self, message: JointState) -> None:
@@ -245,6 +252,7 @@ class TrajectoryServerNode(ConfiguredNode):
             now,
             state,
             hold,
+            self.interpolation,
         )
 
     async def execute(self, goal_handle: ServerGoalHandle) -> Result:
@@ -252,6 +260,9 @@ class TrajectoryServerNode(ConfiguredNode):
         self.counts["goals"] += 1
         goal = goal_handle.request
         try:
+            unsupported = unsupported_parts(goal)
+            if unsupported is not None:
+                raise GoalRefused(GoalError.INVALID_GOAL, unsupported)
             spline = self.planned(goal.trajectory)
             tolerances = self.default_tolerances.for_goal(
                 self.joints.names,

@@ -40,8 +40,10 @@ PARAMETERS = (
     ParameterSpec(
         "interpolation_method",
         "splines",
-        "How points are joined: linear (positions), cubic (with velocities), quintic (with accelerations).",
-        choices=("splines",),
+        "How points are joined: splines (linear with positions, cubic with velocities, quintic with "
+        "accelerations) or none (each point as given, from the previous point's time on; before the first, "
+        "the state at the start).",
+        choices=("splines", "none"),
     ),
     ParameterSpec(
         "constraints.stopped_velocity_tolerance",

@@ -7,6 +7,11 @@ The degree follows what the knots carry (JTC's "splines" interpolation method):
 with T = t_{k+1} - t_k [s] and tau = t - t_k in [0, T]. Before the first knot the first one is
 held; from the last knot on its position is held at rest (zero velocity and acceleration).
 
+JTC's interpolation method "none" (`SplineDegree.NONE`) joins nothing: for t_k <= t < t_{k+1}
+the sample is knot k+1 as given (its velocities and accelerations, none derived), the next
+waypoint; with `start_held`, the first segment holds knot 0 instead (JTC holds the state the
+trajectory started from until its first point is due).
+
 Each segment is stored as the coefficients c_0..c_5 of q(tau) = sum_i c_i tau^i (n joints at once),
 so a sample is one dot product per derivative.
 """
@@ -26,6 +31,7 @@ COEFFICIENTS = 6  # up to the quintic
 
 
 class SplineDegree(IntEnum):
+    NONE = 0
     LINEAR = 1
     CUBIC = 3
     QUINTIC = 5
@@ -75,9 +81,12 @@ class JointSpline:
         times_ns: knot times [ns], strictly increasing (one knot: a hold).
         knots: the state at each knot, in one joint order.
         degree: the segments' polynomial degree (see the module).
+        start_held: for SplineDegree.NONE, knot 0 is the state held until knot 1 is due.
     """
 
-    def __init__(self, times_ns: list[int], knots: list[JointReference], degree: SplineDegree) -> None:
+    def __init__(
+        self, times_ns: list[int], knots: list[JointReference], degree: SplineDegree, start_held: bool = False
+    ) -> None:
         if not knots or len(times_ns) != len(knots):
             raise ValueError(f"{len(times_ns)} knot times for {len(knots)} knots; at least one of each is needed")
         if any(later <= earlier for earlier, later in itertools.pairwise(times_ns)):
@@ -85,10 +94,12 @@ class JointSpline:
         self.times_ns = list(times_ns)
         self.degree = degree
         self._first = knots[0]
+        self._knots = list(knots)
+        self._start_held = start_held
         zero = np.zeros_like(knots[-1].positions)
         self._rest = JointReference(knots[-1].positions, zero, zero)
         self._coefficients = [
-            segment_coefficients(seconds(t1 - t0), k0, k1, degree)
+            None if degree is SplineDegree.NONE else segment_coefficients(seconds(t1 - t0), k0, k1, degree)
             for t0, t1, k0, k1 in zip(times_ns, times_ns[1:], knots, knots[1:], strict=False)
         ]
 
@@ -132,6 +143,8 @@ class JointSpline:
         k = bisect.bisect_right(self.times_ns, time_ns) - 1
         if k >= len(self._coefficients):
             return self._rest
+        if self.degree is SplineDegree.NONE:
+            return self._knots[k if k == 0 and self._start_held else k + 1]
         tau = seconds(time_ns - self.times_ns[k])
         c = self._coefficients[k]
         powers = tau ** np.arange(COEFFICIENTS - 1)  # 1, tau, ..., tau^4

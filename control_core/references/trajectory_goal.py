@@ -125,6 +125,7 @@ def plan(
     now_ns: int,
     state: JointReference,
     hold: np.ndarray,
+    interpolation: str = "splines",
 ) -> JointSpline:
     """The spline over every robot joint that executes the goal, or GoalRefused.
 
@@ -136,11 +137,13 @@ def plan(
         now_ns: the time now [ns] (the latest joint state's stamp).
         state: the measured state now, every robot joint (accelerations are taken as zero).
         hold: where the robot joints the goal does not name stay [rad or m].
+        interpolation: JTC's interpolation_method: "splines" (the degree the points' fields
+            allow) or "none" (each waypoint as given, from the previous one's time on).
     """
     _check_joints(names, joints)
     if not points:
         raise GoalRefused(GoalError.INVALID_GOAL, "the trajectory has no points")
-    degree = _degree(points)
+    degree = _degree(points) if interpolation == "splines" else SplineDegree.NONE
     size = len(names)
     order = [joints.robot_joints.index(name) for name in names]
     previous = None
@@ -196,9 +199,11 @@ def _spline(
     named[order] = True
     start = JointReference(np.where(named, state.positions, hold), np.where(named, state.velocities, 0.0), zero.copy())
     times, knots = [], []
+    dropped = False
     for point, (positions, velocities, accelerations) in zip(points, values, strict=True):
         due = begin_ns + point.time_from_start_ns
         if due < now_ns:
+            dropped = True
             continue  # already passed: dropped
         knot = [np.array(hold, dtype=float), zero.copy(), zero.copy()]
         for full, given in zip(knot, (positions, velocities, accelerations), strict=True):
@@ -206,7 +211,9 @@ def _spline(
                 full[order] = given
         times.append(due)
         knots.append(JointReference(*knot))
-    if times[0] > now_ns:
+    inserted = times[0] > now_ns
+    if inserted:
         times.insert(0, now_ns)
         knots.insert(0, start)
-    return JointSpline(times, knots, degree)
+    # "none": before its first point JTC holds the state it started from; between points, the next one
+    return JointSpline(times, knots, degree, start_held=inserted and not dropped)
