@@ -258,7 +258,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         if self.pending_state is None:
             return
         stamp, q, qd = self.pending_state
-        servo = self.servo_engaged(seconds(stamp))  # a fresh Servo command, or the hold after one
+        servo = self.servo_engaged(stamp)  # a fresh Servo command, or the hold after one
         reference = None if servo else self.reference_for(stamp)
         if reference is None and not servo:
             return

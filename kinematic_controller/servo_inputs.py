@@ -6,8 +6,9 @@ the base frame), as Servo reads it. control_msgs/JointJog: velocities for the jo
 (a subset; the others are held). Units per `command_in_type`: speed_units (m/s, rad/s) or
 unitless (each component in [-1, 1], times scale.linear, scale.rotational, scale.joint).
 
-A command is fresh for `incoming_command_timeout` seconds after its header.stamp (its
-arrival on the node's clock when the stamp is zero). While one is fresh it takes over from
+A command is fresh for less than `incoming_command_timeout` seconds after its header.stamp
+(its arrival on the node's clock when the stamp is zero): the robot is still one timeout after
+the last command. While one is fresh it takes over from
 the task (reference, target_pose, joint_reference): the controller's step tracks the target
 the command moves (control_core.control.servo), with its damping rule, velocity limit and
 supervisor. When it goes stale the controller holds the pose (or q) where the robot is, and
@@ -66,14 +67,24 @@ class ServoInputs:
         self.create_subscription(JointJog, f"~/{JOG_INPUT}", self.on_delta_joint_cmds, 10)
 
     # Inputs ------------------------------------------------------------------------------
-    def _command_time(self, stamp: Any) -> float:
-        """The command's time [s]: its stamp, or its arrival on this node's clock; refused when stale."""
-        now = self.get_clock().now().nanoseconds * 1e-9
-        given = time_ns(stamp)
-        time = seconds(given) if given else now
-        timeout = self.parameter_values["incoming_command_timeout"]
-        if now - time > timeout:
-            raise MessageRejected(f"stamped {now - time:.3g} s ago, older than incoming_command_timeout {timeout:g} s")
+    @property
+    def _timeout_ns(self) -> int:
+        return round(self.parameter_values["incoming_command_timeout"] * 1e9)
+
+    def _command_time(self, stamp: Any) -> int:
+        """The command's time [ns]: its stamp, or its arrival on this node's clock; refused when stale."""
+        now = self.get_clock().now().nanoseconds
+        time = time_ns(stamp) or now
+        if now - time > self._timeout_ns:
+            raise MessageRejected(
+                f"stamped {seconds(now - time):.3g} s ago, older than incoming_command_timeout "
+                f"{seconds(self._timeout_ns):g} s"
+            )
+        if time - now > self._timeout_ns:  # it would never go stale: a wall-clock stamp on a sim-time node
+            raise MessageRejected(
+                f"stamped {seconds(time - now):.3g} s ahead of this node's clock (t = {seconds(now):.3f} s); "
+                "stamp it with the clock the controller runs on, or 0 for its arrival"
+            )
         return time
 
     def _units(self, values: np.ndarray, scale_name: str, what: str) -> np.ndarray:
@@ -148,13 +159,15 @@ class ServoInputs:
         self._servo_last_time = self._servo_sigma_min = None
 
     # The servo cycle ---------------------------------------------------------------------
-    def servo_fresh(self, t: float) -> bool:
+    def servo_fresh(self, stamp: int) -> bool:
+        """A command younger than incoming_command_timeout at the state stamped `stamp` [ns]: the state
+        a timeout after the last command is answered with the stop, so the robot is still by then."""
         command = self.servo_command
-        return command is not None and t - command.time <= self.parameter_values["incoming_command_timeout"]
+        return command is not None and stamp - command.time_ns < self._timeout_ns
 
-    def servo_engaged(self, t: float) -> bool:
-        """True when this state is the servo's: a fresh command, or the hold after one."""
-        return self.servo_mode != "off" or self.servo_fresh(t)
+    def servo_engaged(self, stamp: int) -> bool:
+        """True when the state stamped `stamp` [ns] is the servo's: a fresh command, or the hold after one."""
+        return self.servo_mode != "off" or self.servo_fresh(stamp)
 
     def servo_steps(self) -> tuple[ControllerStep, ControllerStep]:
         """The twist and jog steps, rebuilt when the task's step is (parameters, a new stream)."""
@@ -178,7 +191,7 @@ class ServoInputs:
         measured = kinematics.placement(frame)
         timeout = self.parameter_values["incoming_command_timeout"]
         slack = self.parameter_values["convergence_tolerance"]
-        fresh = self.servo_fresh(t)
+        fresh = self.servo_fresh(stamp)
         if fresh and command.kind != self.servo_mode:  # a new stream of commands: start where the robot is
             self.servo_target = (
                 TwistTarget(measured.translation, measured.rotation)

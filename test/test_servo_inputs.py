@@ -143,7 +143,7 @@ def test_a_twist_stream_moves_the_tool_along_a_line_at_the_commanded_speed_and_s
     )
     assert speed_error < 0.01 and step_error < 0.01
     assert deviation < 1e-4 and rotation < 1e-3
-    assert TIMEOUT - DT <= stop <= TIMEOUT + 2 * DT, "it stops once the command is older than the timeout"
+    assert stop == pytest.approx(TIMEOUT, abs=1e-9), "it stops once the command is older than the timeout"
     assert teleop.controller.servo_mode == "holding"
     assert set(teleop.statuses) == {0}, "NO_WARNING all along, far from singularities and bounds"
 
@@ -160,7 +160,7 @@ def test_a_joint_jog_moves_one_joint_at_the_commanded_velocity_and_holds_the_oth
     print(f"jog joint_a3 at 0.2 rad/s: {rate:.6g} rad/s, others moved {others:.3g} rad, stopped after {stop:.3f} s")
     assert rate == pytest.approx(0.2, rel=0.01)
     assert others < 1e-9
-    assert TIMEOUT - DT <= stop <= TIMEOUT + 2 * DT
+    assert stop == pytest.approx(TIMEOUT, abs=1e-9)
 
 
 def test_a_stale_stream_ends_in_a_hold_that_an_old_target_does_not_end_but_a_new_one_does(graph):
@@ -195,6 +195,7 @@ def test_bad_servo_commands_are_refused_with_a_reason_and_counted_and_change_not
         (twist((float("nan"), 0.0, 0.0)), "delta_twist_cmds", "not finite"),
         (twist((0.1, 0.0, 0.0), frame="no_such_frame"), "delta_twist_cmds", "no_such_frame"),
         (JointJog(joint_names=["joint_z"], velocities=[0.1]), "delta_joint_cmds", "unknown joint"),
+        (JointJog(joint_names=["joint_a1"], velocities=[0.1]), "delta_joint_cmds", "ahead of this node's clock"),
         (JointJog(joint_names=["joint_a1", "joint_a2"], velocities=[0.1]), "delta_joint_cmds", "1 velocities"),
     ]
     before = teleop.states[teleop.latest_ns]
@@ -203,7 +204,8 @@ def test_bad_servo_commands_are_refused_with_a_reason_and_counted_and_change_not
         return controller.rejected["delta_twist_cmds"] + controller.rejected["delta_joint_cmds"]
 
     for count, (message, topic, words) in enumerate(cases, start=1):
-        message.header.stamp = time_msg(teleop.latest_ns)
+        future = "ahead" in words  # a wall-clock stamp, 1.8e9 s ahead of sim time
+        message.header.stamp = time_msg(1_800_000_000 * NS if future else teleop.latest_ns)
         (teleop.twists if isinstance(message, TwistStamped) else teleop.jogs).publish(message)
         graph.spin_until(lambda count=count: refused() >= count, WAIT, f"the refusal of {words}")
         assert controller.last_rejection.startswith(topic) and words in controller.last_rejection
@@ -227,3 +229,30 @@ def test_near_the_wrist_singularity_the_status_reports_it_on_the_topic_and_in_wo
     assert set(codes) & {1, 2, 3}, f"a singularity code among {codes}"
     assert values["servo_input"] == "twist"
     assert teleop.statuses[-1] in (1, 2, 3) and warnings and "singularity" in warnings[0]
+
+
+def test_a_twist_on_the_position_interface_keeps_its_speed_and_line(graph):
+    """output_interface position: q_d = q_0 + integral of u, which the sim's setpoint follows one step late."""
+    teleop = Teleop(graph, output_interface="position", **EXACT)
+    start = teleop.stream(twist((0.0, 0.1, 0.0)), duration=1.0)
+    # a position command sampled at t is where the sim is at t + dt: the motion starts one step later
+    speed_error, step_error, deviation, rotation = line_figures(teleop, start + round(DT * NS), np.array([0, 0.1, 0]))
+    assert rotation < 1e-3
+    stop = time_to_stop(teleop)
+    print(
+        f"position interface: speed error {100 * speed_error:.3g} % (worst step {100 * step_error:.3g} %), "
+        f"line deviation {deviation:.3g} m, stopped {stop:.3f} s after the last command"
+    )
+    assert speed_error < 0.01 and step_error < 0.01 and deviation < 1e-4
+    assert stop == pytest.approx(TIMEOUT, abs=1e-9)
+
+
+def test_a_jog_into_a_joint_limit_stops_at_the_supervisors_margin_with_joint_bound(graph):
+    """joint_a5 from 0.8 rad at 1 rad/s toward its upper limit 2.094 rad, supervised with the 0.05 rad margin."""
+    teleop = Teleop(graph, supervise=True)
+    upper = teleop.model.upper[4]
+    teleop.stream(JointJog(joint_names=["joint_a5"], velocities=[1.0]), duration=2.0, after=0.0)
+    final = teleop.states[teleop.latest_ns][4]
+    print(f"jog into the limit: joint_a5 stopped at {final:.6g} rad, {upper - final:.4g} rad from its limit")
+    assert upper - 0.05 - 1.0 * DT <= final <= upper - 0.05
+    assert teleop.statuses[-1] == 6 and teleop.controller.servo_status.name == "JOINT_BOUND"

@@ -192,14 +192,14 @@ class ServoCommand(NamedTuple):
 
     Attributes:
         kind: 'twist' or 'jog'.
-        time: when it was given [s] (the message's stamp, or its arrival).
+        time_ns: when it was given [ns] (the message's stamp, or its arrival).
         linear, angular: the twist [m/s, rad/s] in the axes of frame `frame_id` ('twist').
         frame_id: the model's frame index; None: the base frame (world axes).
         velocities: qdot (n,), zero for joints not named ('jog').
     """
 
     kind: str
-    time: float
+    time_ns: int
     linear: np.ndarray | None = None
     angular: np.ndarray | None = None
     frame_id: int | None = None
