@@ -256,3 +256,18 @@ def test_a_jog_into_a_joint_limit_stops_at_the_supervisors_margin_with_joint_bou
     print(f"jog into the limit: joint_a5 stopped at {final:.6g} rad, {upper - final:.4g} rad from its limit")
     assert upper - 0.05 - 1.0 * DT <= final <= upper - 0.05
     assert teleop.statuses[-1] == 6 and teleop.controller.servo_status.name == "JOINT_BOUND"
+
+
+def test_unitless_commands_are_scaled_as_servo_scales_them_and_beyond_one_refused(graph):
+    """command_in_type unitless: 0.5 of scale.linear 0.4 m/s is 0.2 m/s; a component of 1.5 is refused."""
+    teleop = Teleop(graph, command_in_type="unitless", **EXACT)
+    refused = twist((1.5, 0.0, 0.0))
+    refused.header.stamp = time_msg(teleop.latest_ns)
+    teleop.twists.publish(refused)
+    graph.spin_until(lambda: teleop.controller.rejected["delta_twist_cmds"] == 1, WAIT, "the refusal")
+    assert "outside [-1, 1]" in teleop.controller.last_rejection
+    start = teleop.stream(twist((0.0, 0.5, 0.0)), duration=0.5)
+    speed_error, _, deviation, _ = line_figures(teleop, start, np.array([0.0, 0.2, 0.0]))
+    print(f"unitless 0.5 x 0.4 m/s: speed error {100 * speed_error:.3g} %, line deviation {deviation:.3g} m")
+    # the Euler step's second-order drift, held by the feedback at a lag that grows with the speed
+    assert speed_error < 0.01 and deviation < 2e-4
