@@ -134,6 +134,14 @@ PARAMETERS = ROBOT_PARAMETERS + (
         maximum=60.0,
     ),
     ParameterSpec(
+        "servo_stop_duration",
+        0.0,
+        "When a servo command goes stale, the time [s] its velocity takes to fall to zero at constant "
+        "deceleration; 0: zero velocity at once (Servo's halt without its smoothing).",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    ParameterSpec(
         "command_in_type",
         "speed_units",
         "MoveIt Servo's: speed_units (m/s, rad/s) or unitless (components in [-1, 1] times scale.*).",

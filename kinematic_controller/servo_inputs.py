@@ -11,8 +11,9 @@ A command is fresh for less than `incoming_command_timeout` seconds after its he
 the last command. While one is fresh it takes over from
 the task (reference, target_pose, joint_reference): the controller's step tracks the target
 the command moves (control_core.control.servo), with its damping rule, velocity limit and
-supervisor. When it goes stale the controller holds the pose (or q) where the robot is, and
-keeps holding until a new task target arrives; an old target is not resumed, so the robot
+supervisor. When it goes stale the robot stops (at once, or at constant deceleration over
+`servo_stop_duration`) and the controller holds the pose (or q) where it stopped, until a new
+task target arrives; an old target is not resumed, so the robot
 never jumps back to where it was before the teleoperator moved it.
 
 `~/status` (std_msgs/Int8) carries Servo's StatusCode each servo cycle; /diagnostics the same
@@ -58,6 +59,8 @@ class ServoInputs:
         self.servo_status = ServoStatus.NO_WARNING
         self.servo_cycles = 0
         self._servo_last_time: float | None = None
+        self._stale_since_ns = 0  # when the command went stale
+        self._servo_velocity: tuple[np.ndarray, ...] = ()  # the last commanded (v, w) in world axes, or (qdot,)
         self._servo_sigma_min: float | None = None
         self._servo_steps: tuple[ControllerStep, ControllerStep] | None = None
         self._servo_steps_for: object = None
@@ -148,9 +151,9 @@ class ServoInputs:
         self.status_publisher.publish(Int8(data=int(ServoStatus.INVALID)))
 
     def task_target_arrived(self) -> None:
-        """A new reference, target_pose or joint_reference: it ends a hold (not a fresh command)."""
-        if self.servo_mode == "holding":
-            self.get_logger().info("a new task target: the task takes over from the servo hold")
+        """A new reference, target_pose or joint_reference: it ends a stop or a hold (not a fresh command)."""
+        if self.servo_mode in ("stopping", "holding"):
+            self.get_logger().info(f"a new task target: the task takes over from the servo ({self.servo_mode})")
             self.servo_mode, self.servo_target = "off", None
 
     def servo_reset(self) -> None:
@@ -183,45 +186,52 @@ class ServoInputs:
         return self._servo_steps
 
     def servo_cycle(self, stamp: int, qd: np.ndarray | None) -> tuple[CycleResult, ControllerStep]:
-        """The command for the state `self.kinematics` holds, stamped `stamp`, from the servo's target."""
+        """The command for the state `self.kinematics` holds, stamped `stamp`, from the servo's target.
+
+        Modes: twist | jog (a fresh command moves the target) -> stopping (stale, with
+        servo_stop_duration T > 0: the last velocity V scaled by 1 - (t - t_stale) / T) -> holding
+        (the target set to the measured state and held)."""
         t = seconds(stamp)
         twist_step, jog_step = self.servo_steps()
         kinematics, command = self.kinematics, self.servo_command
-        frame = self.robot.frame_id(self.end_effector_frame)
-        measured = kinematics.placement(frame)
+        measured = kinematics.placement(self.robot.frame_id(self.end_effector_frame))
         timeout = self.parameter_values["incoming_command_timeout"]
+        stop_ns = round(self.parameter_values["servo_stop_duration"] * 1e9)
         slack = self.parameter_values["convergence_tolerance"]
         fresh = self.servo_fresh(stamp)
         if fresh and command.kind != self.servo_mode:  # a new stream of commands: start where the robot is
-            self.servo_target = (
-                TwistTarget(measured.translation, measured.rotation)
-                if command.kind == "twist"
-                else JogTarget(kinematics.q, self.robot.lower, self.robot.upper)
-            )
+            self._anchor(command.kind, measured)
             self._servo_last_time = None
             self.get_logger().info(f"servo {command.kind} commands take over at t = {t:.3f} s")
-        elif not fresh and self.servo_mode != "holding":  # stale: hold where the robot is now
-            self.servo_target = (
-                TwistTarget(measured.translation, measured.rotation)
-                if self.servo_mode == "twist"
-                else JogTarget(kinematics.q, self.robot.lower, self.robot.upper)
-            )
-            self.get_logger().info(
-                f"servo command stale at t = {t:.3f} s (timeout {timeout:g} s): holding where the robot stopped"
-            )
+        elif not fresh and self.servo_mode in ("twist", "jog"):
+            self.get_logger().info(f"servo command stale at t = {t:.3f} s (timeout {timeout:g} s): stopping")
+            self._stale_since_ns = stamp
+            self.servo_mode = "stopping"
+        if self.servo_mode == "stopping" and stamp - self._stale_since_ns >= stop_ns:
+            self._anchor("twist" if isinstance(self.servo_target, TwistTarget) else "jog", measured)
+            self.get_logger().info(f"servo stopped at t = {t:.3f} s: holding where the robot is")
+            self.servo_mode = "holding"
         dt = 0.0 if self._servo_last_time is None else max(t - self._servo_last_time, 0.0)
         target = self.servo_target
-        if not fresh:
-            self.servo_mode = "holding"
+        if self.servo_mode == "holding":
             reference = target.hold()
-        elif command.kind == "twist":
-            self.servo_mode = "twist"
-            axes = np.eye(3) if command.frame_id is None else kinematics.placement(command.frame_id).rotation
-            linear, angular = twist_in_world(axes, command.linear, command.angular)
-            reference = target.advance(linear, angular, dt, measured, timeout, slack)
         else:
-            self.servo_mode = "jog"
-            reference = target.advance(command.velocities, dt, kinematics.q, timeout, slack)
+            if self.servo_mode == "stopping":  # the last commanded velocity, scaled down
+                scale = 1.0 - (stamp - self._stale_since_ns) / stop_ns
+                velocity = tuple(scale * v for v in self._servo_velocity)
+            else:
+                if command.kind == "twist":
+                    self.servo_mode = "twist"
+                    axes = np.eye(3) if command.frame_id is None else kinematics.placement(command.frame_id).rotation
+                    velocity = twist_in_world(axes, command.linear, command.angular)
+                else:
+                    self.servo_mode = "jog"
+                    velocity = (command.velocities,)
+                self._servo_velocity = velocity
+            if isinstance(target, TwistTarget):
+                reference = target.advance(*velocity, dt, measured, timeout, slack)
+            else:
+                reference = target.advance(*velocity, dt, kinematics.q, timeout, slack)
         step = twist_step if isinstance(target, TwistTarget) else jog_step
         result = step.compute(kinematics, reference, t, qd)
         self._servo_last_time = t
@@ -229,9 +239,16 @@ class ServoInputs:
         self._publish_servo_status(result, step, target)
         return result, step
 
+    def _anchor(self, kind: str, measured: Any) -> None:
+        """A new target of `kind` at the measured pose (twist) or q (jog)."""
+        if kind == "twist":
+            self.servo_target = TwistTarget(measured.translation, measured.rotation)
+        else:
+            self.servo_target = JogTarget(self.kinematics.q, self.robot.lower, self.robot.upper)
+
     def _publish_servo_status(self, result: CycleResult, step: ControllerStep, target: object) -> None:
         singularity = ServoStatus.NO_WARNING
-        if isinstance(target, TwistTarget) and self.servo_mode == "twist":  # a hold moves nowhere: no warning
+        if isinstance(target, TwistTarget) and self.servo_mode != "holding":  # a hold moves nowhere: no warning
             measured = step.law.singularity  # the singularity-robust law's own sigma_min and eps
             if measured is not None:
                 sigma_min, damping = measured.sigma_min, measured.damping

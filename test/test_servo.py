@@ -74,7 +74,9 @@ def test_the_twist_target_moves_by_the_twist_and_never_leads_by_more_than_the_ho
     start = pin.SE3(pin.exp3(np.array([0.1, 0.2, 0.3])), np.array([0.5, 0.0, 0.4]))
     target = TwistTarget(start.translation, start.rotation)
     v, w = np.array([0.1, 0.0, 0.0]), np.array([0.0, 0.0, 0.5])
-    for _ in range(10):  # the robot follows: the measured pose is the target
+    first = target.advance(v, w, 0.0, start, horizon=0.1, slack=1e-3)  # the first sample: where the robot is
+    np.testing.assert_array_equal(first.position, start.translation)
+    for _ in range(10):  # the robot follows: the measured pose is the target; each step moves by the last V
         measured = pin.SE3(target.rotation, target.position)
         sample = target.advance(v, w, 0.01, measured, horizon=0.1, slack=1e-3)
     np.testing.assert_allclose(sample.position, start.translation + 10 * 0.01 * v, atol=1e-15)
@@ -92,6 +94,9 @@ def test_the_twist_target_moves_by_the_twist_and_never_leads_by_more_than_the_ho
 def test_the_jog_target_moves_the_named_joints_holds_the_others_and_stops_at_a_limit():
     lower, upper = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
     target = JogTarget(np.array([0.95, 0.2]), lower, upper)
+    sample = target.advance(np.array([1.0, 0.0]), 0.0, np.array([0.95, 0.2]), horizon=0.1, slack=1e-3)
+    np.testing.assert_array_equal(sample.positions, [0.95, 0.2])
+    np.testing.assert_array_equal(sample.velocities, [1.0, 0.0])
     sample = target.advance(np.array([1.0, 0.0]), 0.01, np.array([0.95, 0.2]), horizon=0.1, slack=1e-3)
     np.testing.assert_allclose(sample.positions, [0.96, 0.2])
     assert not target.at_bound

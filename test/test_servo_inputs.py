@@ -271,3 +271,25 @@ def test_unitless_commands_are_scaled_as_servo_scales_them_and_beyond_one_refuse
     print(f"unitless 0.5 x 0.4 m/s: speed error {100 * speed_error:.3g} %, line deviation {deviation:.3g} m")
     # the Euler step's second-order drift, held by the feedback at a lag that grows with the speed
     assert speed_error < 0.01 and deviation < 2e-4
+
+
+def test_with_a_stop_duration_the_tool_decelerates_evenly_along_the_line_then_holds(graph):
+    """servo_stop_duration T = 0.1 s: from the stale state t_s the velocity is v (1 - k dt / T), k = 0..9;
+    the tool runs on sum = v dt (N + 1) / 2 = v (T + dt) / 2 = 5.5 mm and is still at t_s + T."""
+    stop_duration, velocity = 0.1, np.array([0.0, 0.1, 0.0])
+    teleop = Teleop(graph, servo_stop_duration=stop_duration, **EXACT)
+    teleop.stream(twist(velocity), duration=1.0, after=0.7)
+    stale_ns = teleop.last_command_ns + round(TIMEOUT * NS)
+    times, positions = teleop.between(stale_ns, stale_ns + round(stop_duration * NS))
+    points = np.array([teleop.tool(q).translation for q in positions])
+    run_on = (points[-1] - points[0]) @ (velocity / np.linalg.norm(velocity))
+    speeds = np.linalg.norm(np.diff(points, axis=0), axis=1) / np.diff(times)
+    expected = np.linalg.norm(velocity) * (stop_duration + DT) / 2.0
+    stop = time_to_stop(teleop)
+    print(
+        f"stop over {stop_duration} s: ran on {1e3 * run_on:.4g} mm (closed form {1e3 * expected:.4g} mm), "
+        f"step speeds {np.array2string(speeds, precision=4)} m/s, still {stop:.3f} s after the last command"
+    )
+    assert run_on == pytest.approx(expected, rel=0.01)
+    np.testing.assert_allclose(speeds, np.linalg.norm(velocity) * (1.0 - np.arange(10) * DT / stop_duration), rtol=0.01)
+    assert stop == pytest.approx(TIMEOUT + stop_duration, abs=1e-9)

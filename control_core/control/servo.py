@@ -135,21 +135,28 @@ class TwistTarget:
     def __init__(self, position: np.ndarray, rotation: np.ndarray) -> None:
         self.position = np.array(position, dtype=float)
         self.rotation = np.array(rotation, dtype=float)
+        self.linear, self.angular = np.zeros(3), np.zeros(3)  # the twist of the last sample
 
     def advance(
         self, linear: np.ndarray, angular: np.ndarray, dt: float, measured: pin.SE3, horizon: float, slack: float
     ) -> PoseReference:
-        """Move by V dt, keep within V `horizon` + slack of the measured pose; the sample with feedforward V."""
-        position = self.position + linear * dt
-        rotation = pin.exp3(angular * dt) @ self.rotation
-        position_bound = float(np.linalg.norm(linear)) * horizon + slack
+        """The sample dt after the last one, with feedforward V = (linear, angular).
+
+        The target moves by the last sample's twist V' over dt (what the robot was commanded over
+        that interval, so a changing V leaves no lag), and keeps within |V'| `horizon` + slack of
+        the measured pose.
+        """
+        position = self.position + self.linear * dt
+        rotation = pin.exp3(self.angular * dt) @ self.rotation
+        position_bound = float(np.linalg.norm(self.linear)) * horizon + slack
         position = measured.translation + _limit_lead(position - measured.translation, position_bound)
         rotation_lead = pin.log3(rotation @ measured.rotation.T)
-        limited = _limit_lead(rotation_lead, float(np.linalg.norm(angular)) * horizon + slack)
+        limited = _limit_lead(rotation_lead, float(np.linalg.norm(self.angular)) * horizon + slack)
         if limited is not rotation_lead:
             rotation = pin.exp3(limited) @ measured.rotation
         self.position, self.rotation = position, rotation
-        return PoseReference(position, rotation, np.array(linear, dtype=float), np.array(angular, dtype=float))
+        self.linear, self.angular = np.array(linear, dtype=float), np.array(angular, dtype=float)
+        return PoseReference(position, rotation, self.linear, self.angular)
 
     def hold(self) -> PoseReference:
         """The target at rest."""
@@ -167,19 +174,23 @@ class JogTarget:
     def __init__(self, positions: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
         self.positions = np.array(positions, dtype=float)
         self.lower, self.upper = lower, upper
+        self.velocities = np.zeros_like(self.positions)  # the feedforward of the last sample
         self.at_bound = False
 
     def advance(
         self, velocities: np.ndarray, dt: float, measured: np.ndarray, horizon: float, slack: float
     ) -> JointReference:
-        """q_d + qdot dt within |qdot| `horizon` + slack of q and within the limits; at a bound the joint stops."""
-        reach = np.abs(velocities) * horizon + slack
-        wanted = np.clip(self.positions + velocities * dt, measured - reach, measured + reach)
+        """The sample dt after the last one, with feedforward qdot: q_d moves by the last sample's
+        qdot' over dt, within |qdot'| `horizon` + slack of q and within the limits; a joint at a
+        limit gets zero feedforward and stops there."""
+        reach = np.abs(self.velocities) * horizon + slack
+        wanted = np.clip(self.positions + self.velocities * dt, measured - reach, measured + reach)
         positions = np.clip(wanted, self.lower, self.upper)
-        bound = positions != wanted
-        self.at_bound = bool(np.any(bound))
+        at_limit = (positions <= self.lower) & (velocities < 0.0) | (positions >= self.upper) & (velocities > 0.0)
+        self.at_bound = bool(np.any(at_limit))
         self.positions = positions
-        return JointReference(positions, np.where(bound, 0.0, velocities), np.zeros_like(positions))
+        self.velocities = np.where(at_limit, 0.0, velocities)
+        return JointReference(positions, self.velocities, np.zeros_like(positions))
 
     def hold(self) -> JointReference:
         """The target at rest."""
