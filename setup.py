@@ -43,6 +43,7 @@ setup(
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",
             "cspace_plot = graph_tools.plots.cspace_plot:main",
+            "path_planner = path_planning.node:main",
         ],
     },
 )

@@ -20,6 +20,7 @@ from graph_tools.views.parameters import LIVE_VIEW
 from joint_controllers.parameters import SCHEMA as LQR_CONTROLLER
 from joint_controllers.trajectory_server_parameters import SCHEMA as JOINT_TRAJECTORY_CONTROLLER
 from kinematic_controller.parameters import SCHEMA as KINEMATIC_CONTROLLER
+from path_planning.parameters import SCHEMA as PATH_PLANNER
 from robot_sim.parameters import SCHEMA as ROBOT_SIM
 from task_publishers.parameters import CIRCLE, CONSTANT_POSE, JOINT_TRAJECTORY, LEMNISCATE, WAYPOINTS
 
@@ -39,6 +40,7 @@ SCHEMAS = {
         LIVE_VIEW,
         LQR_CONTROLLER,
         JOINT_TRAJECTORY_CONTROLLER,
+        PATH_PLANNER,
     )
 }
 #: The command-line tools (argparse): what their help must name, what they read and write.

@@ -18,6 +18,7 @@ PACKAGES = (
     "robot_sim",
     "kinematic_controller",
     "joint_controllers",
+    "path_planning",
     "task_publishers",
     "graph_tools",
 )

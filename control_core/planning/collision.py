@@ -22,6 +22,7 @@ h / 2; so no two checked points are more than h apart in any joint.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -108,24 +109,32 @@ class CollisionChecker:
         return 0.5 * resolution * float(self.sweep_radii.sum())
 
     def motion_is_free(self, q_a: np.ndarray, q_b: np.ndarray, resolution: float) -> bool:
-        """The straight motion q(t) = q_a + t (q_b - q_a), t in [0, 1], keeps clearance >= margin.
-
-        Every robot point moves at most K dt with K = sum_i R_i |q_b,i - q_a,i| [m], so a point
-        with clearance c >= margin + edge_padding(h) keeps the margin for the next
-        (c - margin) / K of t: the walk checks there next (adaptive steps, long far from the
-        world, short near it, never shorter than h / 2 in any joint), and refuses the motion at
-        the first point closer than margin + edge_padding(h); q_b is checked last.
-        """
+        """The straight motion q(t) = q_a + t (q_b - q_a), t in [0, 1], keeps clearance >= margin:
+        `first_collision_along` with K = sum_i R_i |q_b,i - q_a,i|."""
         q_a, delta = np.asarray(q_a, float), np.asarray(q_b, float) - np.asarray(q_a, float)
         speed = float(self.sweep_radii @ np.abs(delta))
+        return self.first_collision_along(lambda t: q_a + t * delta, speed, resolution) is None
+
+    def first_collision_along(
+        self, motion: Callable[[float], np.ndarray], speed: float, resolution: float
+    ) -> float | None:
+        """The first t in [0, 1] at which the motion q(t) = motion(t) is refused, or None when it
+        keeps clearance >= margin over the whole of [0, 1].
+
+        `speed` is K >= sup_t sum_i R_i |dq_i/dt| [m per unit t]: no robot point moves faster, so
+        a point with clearance c >= margin + edge_padding(h) keeps the margin for the next
+        (c - margin) / K of t: the walk checks there next (adaptive steps, long far from the
+        world, short near it, never shorter than h / 2 in any joint), and refuses the motion at
+        the first point closer than margin + edge_padding(h); q(1) is checked last.
+        """
         required = self.margin + self.edge_padding(resolution)
         t = 0.0
         while True:
-            clearance = self.clearance(q_a + t * delta)
+            clearance = self.clearance(motion(t))
             if clearance < required:
-                return False
+                return t
             if t >= 1.0 or speed == 0.0:
-                return True
+                return None
             t = min(1.0, t + (clearance - self.margin) / speed)
 
 

@@ -238,3 +238,13 @@ def shipped_world(name: str) -> World:
         available = ", ".join(sorted(p.stem for p in worlds_directory().glob("*.yaml")))
         raise WorldError(f"no shipped world '{name}'; the shipped worlds are {available}")
     return load_world(path)
+
+
+def world_by_name_or_file(name_or_file: str) -> World:
+    """A world YAML file when the argument ends in .yaml or .yml, else a shipped world by name;
+    the empty string is the empty world (in `DEFAULT_FRAME`)."""
+    if not name_or_file:
+        return World((), DEFAULT_FRAME)
+    if Path(name_or_file).suffix in (".yaml", ".yml"):
+        return load_world(name_or_file)
+    return shipped_world(name_or_file)
