@@ -1,0 +1,129 @@
+"""Path velocity control (notes 001, Dahl) against plain tracking of the nominal timing, on the
+two-link arm's effort interface, when the nominal timing becomes infeasible: the drives give
+only half the torque the time-optimal parametrization was computed for, or a load disturbance
+pushes on joint 1.
+
+The path error is the distance of q(t) from the geometric path, min_s |q(t) - f(s)| [rad]
+(f sampled at 20,001 points, a k-d tree finds the nearest). The plant is the rigid-body model
+(RigidBodyDynamics.step: ABA, semi-implicit Euler, 10 sub-steps per 1 ms cycle) with the torque
+clamped to what the drives give.
+
+Measured (nominal T = 0.815 s; 1 ms cycles, K_p 400, K_d 40):
+- half torque: largest path error plain 3.72 rad (it never reaches the goal), PVC 0.00021 rad;
+  PVC at the goal (1e-3 rad) after 2.146 s, sigma'' limited in 96 cycles.
+- load of -30 N m on joint 1 for 0.3 s: plain 0.820 rad (never at the goal), PVC 0.159 rad, at
+  the goal after 1.556 s. The load is not in the model, so PVC only slows down once the
+  feedback has seen the error: it halves the harm, it does not remove it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from control_core.control.joint_control import ComputedTorqueControl
+from control_core.control.path_velocity_control import PathVelocityControl
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import RobotModel
+from control_core.references.time_optimal import TimeOptimalParametrization
+
+DT = 1e-3
+KP, KD = 400.0, 40.0
+#: Waypoints of the two-link arm from below the notes' disc to beside it (any path would do).
+WAYPOINTS = np.array([[-0.2, 0.2], [0.9, 0.0], [1.4, 2.5]])
+GOAL_TOLERANCE = 1e-3
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    robot = RobotModel.shipped("two_link_planar")
+    trajectory = TimeOptimalParametrization(robot).parametrize(WAYPOINTS)
+    return robot, RigidBodyDynamics(robot), trajectory
+
+
+def simulate(dynamics, torque_of, drive_limit, disturbance, duration):
+    """q_k, and the commanded torques, of tau_k = torque_of(t_k, q_k, qd_k) clamped to
+    +-drive_limit, plus the disturbance d(t), held over each cycle."""
+    q, qd = WAYPOINTS[0].copy(), np.zeros(2)
+    positions, torques = [q], []
+    for k in range(round(duration / DT)):
+        t = k * DT
+        tau = torque_of(t, q, qd)
+        torques.append(tau)
+        q, qd = dynamics.step(q, qd, np.clip(tau, -drive_limit, drive_limit) + disturbance(t), DT)
+        positions.append(q)
+    return np.array(positions), np.array(torques)
+
+
+def path_error(trajectory, positions: np.ndarray) -> np.ndarray:
+    curve = trajectory.path(np.linspace(0.0, 1.0, 20001))
+    return cKDTree(curve).query(positions)[0]
+
+
+def arrival(positions: np.ndarray) -> float:
+    """The time [s] from which q stays within the tolerance of the goal (inf: never)."""
+    away = np.flatnonzero(np.abs(positions - WAYPOINTS[-1]).max(axis=1) >= GOAL_TOLERANCE)
+    if away.size and away[-1] == len(positions) - 1:
+        return float("inf")
+    return (away[-1] + 1 if away.size else 0) * DT
+
+
+#: scenario: (the drives' torque as a fraction of the URDF's, the disturbance d(t) [N m], the
+#: largest path error PVC may have [rad], by how much plain tracking's must exceed it).
+SCENARIOS = {
+    # drives at half the limit the timing assumed
+    "half torque": (0.5, lambda t: np.zeros(2), 0.01, 5.0),
+    # full drives, an unmodelled load of -30 N m on joint 1 for 0.3 s from t = 0.2 s: only the
+    # feedback sees it, so PVC slows down only once the error has grown
+    "load disturbance": (1.0, lambda t: np.array([-30.0, 0.0]) if 0.2 <= t < 0.5 else np.zeros(2), 0.2, 4.0),
+}
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_path_velocity_control_stays_on_the_path_while_plain_tracking_leaves_it(nominal, scenario):
+    robot, dynamics, trajectory = nominal
+    fraction, disturbance, allowed_error, plain_factor = SCENARIOS[scenario]
+    drive_limit = fraction * robot.effort_limit
+    horizon = 3.0 * trajectory.duration + 0.5
+    tracking = ComputedTorqueControl(dynamics, KP, KD, compensate_losses=True)
+
+    def plain(t, q, qd):
+        q_d, qd_d, qdd_d = (value[0] for value in trajectory.sample(np.array([t])))
+        return tracking.torque(q, qd, q_d, qd_d, qdd_d)
+
+    controller = PathVelocityControl(dynamics, trajectory, KP, KD, drive_limit, DT)
+    plain_q, _ = simulate(dynamics, plain, drive_limit, disturbance, horizon)
+    pvc_q, pvc_tau = simulate(dynamics, lambda t, q, qd: controller.torque(q, qd), drive_limit, disturbance, horizon)
+    plain_error, pvc_error = path_error(trajectory, plain_q).max(), path_error(trajectory, pvc_q).max()
+    plain_arrival, pvc_arrival = arrival(plain_q), arrival(pvc_q)
+    print(
+        f"\n{scenario}: nominal T = {trajectory.duration:.3f} s; largest path error: plain {plain_error:.4f} rad, "
+        f"PVC {pvc_error:.5f} rad; at the goal (within {GOAL_TOLERANCE} rad) after: plain {plain_arrival:.3f} s, "
+        f"PVC {pvc_arrival:.3f} s; PVC limited sigma'' in {controller.limited_cycles} cycles, "
+        f"largest |tau| / limit {np.abs(pvc_tau / drive_limit).max():.3f}"
+    )
+    assert pvc_arrival < horizon and pvc_arrival > trajectory.duration, "PVC reaches the goal, later than planned"
+    assert pvc_error < allowed_error, f"PVC left the path by {pvc_error:.4g} rad"
+    assert plain_error > plain_factor * pvc_error, f"plain tracking's path error {plain_error:.4g} rad"
+    assert np.isinf(plain_arrival) or plain_error > 0.5, "plain tracking was meant to leave the path"
+    assert controller.limited_cycles > 0
+
+
+def test_the_torque_is_computed_torque_at_the_chosen_path_acceleration(nominal):
+    """tau = beta_1 sigma'' + beta_2 equals ComputedTorqueControl (one RNEA of the whole commanded
+    acceleration) at q_r = f(sigma), qd_r = f' sigma', qdd_r = f' sigma'' + f'' sigma'^2, and
+    stays within the limits where they can be met."""
+    robot, dynamics, trajectory = nominal
+    limit = 0.5 * robot.effort_limit
+    controller = PathVelocityControl(dynamics, trajectory, KP, KD, limit, DT)
+    tracking = ComputedTorqueControl(dynamics, KP, KD, compensate_losses=True)
+    controller.sigma, controller.sigma_rate = 0.4, 0.9
+    q, qd = trajectory.path(0.4) + np.array([0.01, -0.02]), trajectory.path(0.4, 1) * 0.9 + np.array([0.05, 0.0])
+    sigma, rate = controller.sigma, controller.sigma_rate
+    tau = controller.torque(q, qd)
+    acceleration = (controller.sigma_rate - rate) / DT
+    f, tangent, curvature = trajectory.path(sigma), trajectory.path(sigma, 1), trajectory.path(sigma, 2)
+    expected = tracking.torque(q, qd, f, tangent * rate, tangent * acceleration + curvature * rate**2)
+    assert np.abs(tau - expected).max() < 1e-9 * np.abs(expected).max()
+    assert np.all(np.abs(tau) <= limit * (1 + 1e-12))
