@@ -44,6 +44,7 @@ setup(
             "bag_view = graph_tools.views.bag_view:main",
             "cspace_plot = graph_tools.plots.cspace_plot:main",
             "path_planner = path_planning.node:main",
+            "path_tracking_plot = graph_tools.plots.path_tracking_plot:main",
         ],
     },
 )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from control_core.model.dynamics import RigidBodyDynamics
 from control_core.simulation.simulator import SimulatedRobot
 
 
@@ -49,3 +50,31 @@ def run_effort_loop(
     return JointLoopRun(
         np.array(time), np.array(positions), np.array(velocities), np.array(torques).reshape(cycles, -1)
     )
+
+
+def run_drive_limited_loop(
+    dynamics: RigidBodyDynamics,
+    torque_of: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    q0: np.ndarray,
+    drive_limit: np.ndarray,
+    dt: float,
+    cycles: int,
+    disturbance: Callable[[float], np.ndarray] | None = None,
+) -> JointLoopRun:
+    """`cycles` cycles from rest at q0 of tau_k = torque_of(t_k, q_k, qd_k), applied clamped to
+    +-drive_limit (drives weaker than the URDF's) plus a load disturbance d(t_k) the controller
+    does not know, held over dt (RigidBodyDynamics.step); `torques` holds the commanded tau_k."""
+    q, qd = np.array(q0, dtype=float), np.zeros(dynamics.n)
+    positions, velocities, torques = [q], [qd], []
+    for k in range(cycles):
+        t = k * dt
+        tau = np.asarray(torque_of(t, q, qd), dtype=float)
+        applied = np.clip(tau, -drive_limit, drive_limit)
+        if disturbance is not None:
+            applied = applied + disturbance(t)
+        q, qd = dynamics.step(q, qd, applied, dt)
+        torques.append(tau)
+        positions.append(q)
+        velocities.append(qd)
+    time = np.arange(cycles + 1) * dt
+    return JointLoopRun(time, np.array(positions), np.array(velocities), np.array(torques).reshape(cycles, -1))

@@ -51,6 +51,7 @@ TOOLS = {
     "cspace_plot": ("world", "PNG"),
     "region_of_attraction": ("robot", "PNG"),
     "swing_up_plot": ("robot", "PNG"),
+    "path_tracking_plot": ("torque", "PNG"),
 }
 FORBIDDEN = 97
 NO_ROS = f"""

@@ -5,33 +5,31 @@ pushes on joint 1.
 
 The path error is the distance of q(t) from the geometric path, min_s |q(t) - f(s)| [rad]
 (f sampled at 20,001 points, a k-d tree finds the nearest). The plant is the rigid-body model
-(RigidBodyDynamics.step: ABA, semi-implicit Euler, 10 sub-steps per 1 ms cycle) with the torque
-clamped to what the drives give.
+(`run_drive_limited_loop`: RigidBodyDynamics.step, ABA, semi-implicit Euler, 10 sub-steps per
+1 ms cycle) with the torque clamped to what the drives give. `path_tracking_plot` draws it.
 
-Measured (nominal T = 0.815 s; 1 ms cycles, K_p 400, K_d 40):
-- half torque: largest path error plain 3.72 rad (it never reaches the goal), PVC 0.00021 rad;
-  PVC at the goal (1e-3 rad) after 2.146 s, sigma'' limited in 96 cycles.
-- load of -30 N m on joint 1 for 0.3 s: plain 0.820 rad (never at the goal), PVC 0.159 rad, at
-  the goal after 1.556 s. The load is not in the model, so PVC only slows down once the
-  feedback has seen the error: it halves the harm, it does not remove it.
+Measured (the path of path_tracking_plot around the disc, nominal T = 0.492 s; 1 ms cycles,
+K_p 400, K_d 40; load average ~10):
+- half torque: largest path error plain 0.651 rad (not at the goal within 1e-3 rad by the end
+  of the run), PVC 0.00023 rad; PVC at the goal after 1.305 s, sigma'' limited in 112 cycles.
+- load of -30 N m on joint 1 for 0.3 s: plain 0.062 rad, PVC 0.028 rad, at the goal after
+  0.976 s. The load is not in the model, so PVC only slows down once the feedback has seen the
+  error: it halves the deviation, it does not remove it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from control_core.control.joint_control import ComputedTorqueControl
-from control_core.control.path_velocity_control import PathVelocityControl
+from control_core.control.path_velocity_control import PathVelocityControl, path_error
+from control_core.joint_loop import run_drive_limited_loop
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
 from control_core.references.time_optimal import TimeOptimalParametrization
+from graph_tools.plots.path_tracking_plot import DT, KD, KP, WAYPOINTS
 
-DT = 1e-3
-KP, KD = 400.0, 40.0
-#: Waypoints of the two-link arm from below the notes' disc to beside it (any path would do).
-WAYPOINTS = np.array([[-0.2, 0.2], [0.9, 0.0], [1.4, 2.5]])
 GOAL_TOLERANCE = 1e-3
 
 
@@ -40,25 +38,6 @@ def nominal():
     robot = RobotModel.shipped("two_link_planar")
     trajectory = TimeOptimalParametrization(robot).parametrize(WAYPOINTS)
     return robot, RigidBodyDynamics(robot), trajectory
-
-
-def simulate(dynamics, torque_of, drive_limit, disturbance, duration):
-    """q_k, and the commanded torques, of tau_k = torque_of(t_k, q_k, qd_k) clamped to
-    +-drive_limit, plus the disturbance d(t), held over each cycle."""
-    q, qd = WAYPOINTS[0].copy(), np.zeros(2)
-    positions, torques = [q], []
-    for k in range(round(duration / DT)):
-        t = k * DT
-        tau = torque_of(t, q, qd)
-        torques.append(tau)
-        q, qd = dynamics.step(q, qd, np.clip(tau, -drive_limit, drive_limit) + disturbance(t), DT)
-        positions.append(q)
-    return np.array(positions), np.array(torques)
-
-
-def path_error(trajectory, positions: np.ndarray) -> np.ndarray:
-    curve = trajectory.path(np.linspace(0.0, 1.0, 20001))
-    return cKDTree(curve).query(positions)[0]
 
 
 def arrival(positions: np.ndarray) -> float:
@@ -76,7 +55,7 @@ SCENARIOS = {
     "half torque": (0.5, lambda t: np.zeros(2), 0.01, 5.0),
     # full drives, an unmodelled load of -30 N m on joint 1 for 0.3 s from t = 0.2 s: only the
     # feedback sees it, so PVC slows down only once the error has grown
-    "load disturbance": (1.0, lambda t: np.array([-30.0, 0.0]) if 0.2 <= t < 0.5 else np.zeros(2), 0.2, 4.0),
+    "load disturbance": (1.0, lambda t: np.array([-30.0, 0.0]) if 0.2 <= t < 0.5 else np.zeros(2), 0.05, 2.0),
 }
 
 
@@ -93,8 +72,12 @@ def test_path_velocity_control_stays_on_the_path_while_plain_tracking_leaves_it(
         return tracking.torque(q, qd, q_d, qd_d, qdd_d)
 
     controller = PathVelocityControl(dynamics, trajectory, KP, KD, drive_limit, DT)
-    plain_q, _ = simulate(dynamics, plain, drive_limit, disturbance, horizon)
-    pvc_q, pvc_tau = simulate(dynamics, lambda t, q, qd: controller.torque(q, qd), drive_limit, disturbance, horizon)
+    cycles = round(horizon / DT)
+    plain_q = run_drive_limited_loop(dynamics, plain, WAYPOINTS[0], drive_limit, DT, cycles, disturbance).positions
+    pvc = run_drive_limited_loop(
+        dynamics, lambda t, q, qd: controller.torque(q, qd), WAYPOINTS[0], drive_limit, DT, cycles, disturbance
+    )
+    pvc_q, pvc_tau = pvc.positions, pvc.torques
     plain_error, pvc_error = path_error(trajectory, plain_q).max(), path_error(trajectory, pvc_q).max()
     plain_arrival, pvc_arrival = arrival(plain_q), arrival(pvc_q)
     print(

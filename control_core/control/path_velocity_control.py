@@ -38,6 +38,7 @@ feedback sees stays small and the robot stays near f.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.references.joint_reference import JointReference
@@ -163,3 +164,10 @@ class PathVelocityControl:
         candidates = candidates[candidates >= low_rate]
         violation = (np.outer(candidates, slopes) + offsets).max(axis=1)
         return float(candidates[np.argmin(violation)])
+
+
+def path_error(trajectory: TimeOptimalTrajectory, positions: np.ndarray, samples: int = 20001) -> np.ndarray:
+    """min_s |q_k - f(s)| [rad] for each row q_k of positions: the distance from the geometric
+    path (f sampled at `samples` values of s; a k-d tree finds the nearest)."""
+    curve = trajectory.path(np.linspace(0.0, 1.0, samples))
+    return cKDTree(curve).query(np.asarray(positions, float))[0]
