@@ -75,6 +75,11 @@ class PathPlannerNode(ConfiguredNode):
             values[name] != self.planner_values[name] for name in PLANNER_PARAMETERS
         )
         seed = None if values["seed"] < 0 else values["seed"]
+        acceleration = values["acceleration_limits"]
+        if len(acceleration) not in (0, 1, robot.nq):
+            raise ValueError(
+                f"acceleration_limits needs one value per joint ({robot.nq}) or one for all, got {len(acceleration)}"
+            )
         try:
             if rebuild:
                 checker = CollisionChecker(robot, self.world, values["margin"])
@@ -88,7 +93,6 @@ class PathPlannerNode(ConfiguredNode):
             else:
                 checker, planner = self.checker, self.trajectory_planner.planner
             torque = values["torque_scaling_factor"]
-            acceleration = values["acceleration_limits"]
             timing = TimeOptimalParametrization(
                 robot,
                 velocity_limit=values["max_velocity_scaling_factor"] * robot.velocity_limit,

@@ -204,3 +204,16 @@ def test_bad_goals_are_refused_and_unplannable_ones_say_why(graph):
     graph.spin_for(0.2)
     assert rig.trajectories == [] and planner.counts["planned"] == 0
     assert planner.internal_errors.count == 0
+    # Parameters: a bad set is refused whole, a good one rebuilds the planner.
+    timing = planner.trajectory_planner.timing
+    refused = planner.set_parameters_atomically(
+        [Parameter("acceleration_limits", value=[1.0, 2.0, 3.0]), Parameter("planner", value="PRM")]
+    )
+    assert not refused.successful and "one value per joint (2)" in refused.reason, refused.reason
+    assert planner.trajectory_planner.timing is timing and planner.trajectory_planner.planner.name == "RRTConnect"
+    assert planner.get_parameter("planner").value == "RRTConnect"
+    accepted = planner.set_parameters(
+        [Parameter("planner", value="PRM"), Parameter("acceleration_limits", value=[5.0])]
+    )
+    assert accepted[0].successful and planner.trajectory_planner.planner.name == "PRM"
+    assert planner.trajectory_planner.timing.acceleration_limit.tolist() == [5.0, 5.0]
