@@ -120,16 +120,22 @@ def test_the_two_link_arm_goes_around_the_notes_disc_on_the_effort_interface(gra
     graph.spin_until(lambda: rig.trajectories, WAIT, "the plan on the controller's topic")
     plan = rig.trajectories[-1]
     duration = time_ns(plan.points[-1].time_from_start) / NS
+    graph.spin_until(lambda: len(rig.controller.spline.times_ns) > 2, WAIT, "the controller taking the plan")
+    executed = rig.controller.spline  # the quintic spline the controller runs through the plan's points
+    reference = [executed.sample(t).positions for t in range(executed.start_ns, executed.end_ns, 1_000_000)]
+    reference_clearance = min(rig.checker.clearance(row) for row in reference)
     times, q = rig.run_to(goal, duration)
     clearance = min(rig.checker.clearance(row) for row in q)
     planned = np.array([p.positions for p in plan.points])
     planned_clearance = min(rig.checker.clearance(row) for row in planned)
+    assert reference_clearance >= MARGIN, f"the controller's reference came {reference_clearance:.4g} m from the disc"
     assert clearance >= MARGIN, f"the arm came {clearance:.4g} m from the disc (margin {MARGIN} m)"
     assert np.abs(q[-1] - goal).max() < GOAL_TOLERANCE
     assert rig.sim.sim.counters[Interface.EFFORT].clamped == 0, "a torque beyond the URDF's limits was commanded"
     print(
         f"\ntwo-link: {len(plan.points)} points, T = {duration:.3f} s, {rig.planner.last_plan}; measured "
-        f"clearance {clearance:.4f} m (plan {planned_clearance:.4f} m), final error {np.abs(q[-1] - goal).max():.2e} "
+        f"clearance {clearance:.4f} m (plan {planned_clearance:.4f} m, the controller's reference at 1 ms "
+        f"{reference_clearance:.4f} m), final error {np.abs(q[-1] - goal).max():.2e} "
         f"rad after {times[-1]:.2f} s"
     )
 

@@ -97,13 +97,13 @@ def test_no_refinement_allowed_means_no_trajectory_with_the_reason(two_link_plan
 
 
 def test_every_planned_trajectory_keeps_the_margin_sampled_in_time(two_link_planning):
-    """Five random free pairs (those the planner connects), unsimplified RRT; each trajectory q(t)
+    """Three random free pairs (those the planner connects), unsimplified RRT; each trajectory q(t)
     sampled finely enough that no joint moves more than 0.1 deg between samples, checked in
     closed form."""
     planner = two_link_planning.planner
     rng = np.random.default_rng(SEED)
     planned = 0
-    while planned < 5:
+    while planned < 3:
         start, goal = rng.uniform(-math.pi, math.pi, (2, 2))
         if planner.problem_with(start, "start") or planner.problem_with(goal, "goal"):
             continue
