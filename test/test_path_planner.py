@@ -174,7 +174,14 @@ def test_the_kr5_reaches_a_pose_goal_around_the_box_on_the_table(graph):
 
 def test_bad_goals_are_refused_and_unplannable_ones_say_why(graph):
     rig = PlanningRig(
-        graph, "two_link_planar", "two_link_notes", "effort", TWO_LINK_START, seed=3, ik_position_only=True
+        graph,
+        "two_link_planar",
+        "two_link_notes",
+        "effort",
+        TWO_LINK_START,
+        seed=3,
+        ik_position_only=True,
+        time_limit=0.1,
     )
     planner = rig.planner
     refusals = [
@@ -193,6 +200,8 @@ def test_bad_goals_are_refused_and_unplannable_ones_say_why(graph):
     no_paths = [
         (lambda: rig.send_joint_goal(["joint_1", "joint_2"], [math.pi / 2, math.pi / 2]), "the goal is in collision"),
         (lambda: rig.send_joint_goal(["joint_1", "joint_2"], [0.0, 4.0]), "outside the joint limits"),
+        # beyond the disc's band of joint_1 (about 2.0-2.7 rad, where link 1 meets it): another region
+        (lambda: rig.send_joint_goal(["joint_1", "joint_2"], [3.0, -0.5]), "no path found within 0.1 s"),
         (
             lambda: rig.pose_goals.publish(
                 pose_stamped(PoseReference(np.array([3.0, 0.0, 0.0]), np.eye(3)), 0, "base_link")
