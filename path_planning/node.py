@@ -15,7 +15,6 @@ with its reason and counted, and plans nothing.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -209,10 +208,11 @@ class PathPlannerNode(ConfiguredNode):
         self.get_logger().info(f"{what} planned: {self.last_plan}")
 
     def message(self, result: PlannedTrajectory) -> JointTrajectory:
-        """The trajectory sampled every sample_period and at its end, stamp 0 (start on receipt)."""
-        duration = result.trajectory.duration
-        count = max(1, math.ceil(duration / self.sample_period - 1e-9))
-        times = np.minimum(np.arange(count + 1) * self.sample_period, duration)
+        """The trajectory sampled every sample_period and at its end, stamp 0 (start on receipt).
+        The last point is at rest (toppra ends with s' = 0; its deceleration is dropped there)."""
+        duration, period = result.trajectory.duration, self.sample_period
+        # The last interval is 0.5 to 1.5 periods long, so no two points share a nanosecond.
+        times = np.append(np.arange(0.0, duration - 0.5 * period, period), duration)
         q, qd, qdd = result.trajectory.sample(times)
         qd[-1], qdd[-1] = 0.0, 0.0  # at rest at the goal (toppra's end: s' = 0)
         message = JointTrajectory(joint_names=list(self.robot.joint_names))

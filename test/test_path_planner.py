@@ -142,8 +142,9 @@ def test_the_two_link_arm_goes_around_the_notes_disc_on_the_effort_interface(gra
 
 def test_the_kr5_reaches_a_pose_goal_around_the_box_on_the_table(graph):
     """Example 1's goal pose, in the kr5_table world: IK to a configuration clear of the table and
-    the box, a path around the box, tracked on the velocity interface."""
-    rig = PlanningRig(graph, "kuka_kr5", "kr5_table", "velocity", None, seed=11, time_limit=2.0)
+    the box, a path around the box, tracked on the velocity interface. (A loose time limit: OMPL
+    took 141-1552 ms here as the load average went from 9 to 16.)"""
+    rig = PlanningRig(graph, "kuka_kr5", "kr5_table", "velocity", None, seed=11, time_limit=10.0)
     robot = rig.planner.robot
     goal_q = example1_goal_positions(robot)
     kinematics = Kinematics(robot)
