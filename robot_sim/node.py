@@ -4,7 +4,14 @@ Publishes `joint_states` (name, position, velocity, effort) every step and
 `robot_description` once (transient local, as robot_state_publisher does). Takes, in the
 joint order of `joint_states` (the ros2_control forward_command_controller convention):
 - `velocity_commands`, `position_commands`, `effort_commands` (std_msgs/Float64MultiArray);
-- `pose_command` (geometry_msgs/PoseStamped in the base frame): the sim solves IK itself.
+- `pose_command` (geometry_msgs/PoseStamped in the base frame): the sim solves IK itself;
+- `external_wrench` (geometry_msgs/WrenchStamped): a push on the end effector, force and torque
+  in the axes of header.frame_id (empty: the base frame), applied at the end-effector frame's
+  origin; held until the next one, or for `external_wrench_timeout` seconds of sim time.
+With a `world`, the robot's collision geometry touches its objects (control_core.simulation.
+contact): on the effort interface and with the drives the contact forces act on the dynamics; the
+ideal velocity, position and pose interfaces are position-stiff. The wrist sensor publishes
+`wrench` (geometry_msgs/WrenchStamped) with every joint_states, the same stamp, in its frame.
 The last stream received is the active interface. Velocity and effort commands are rates and
 torques held by zero-order hold; position and pose commands are setpoints, reached and held
 (ros2_control's forward position controller has no timeout). Without a command for
@@ -40,7 +47,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import rclpy
-from geometry_msgs.msg import PoseStamped, TransformStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped, WrenchStamped
 from rclpy.logging import LoggingSeverity
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
@@ -49,12 +56,22 @@ from std_msgs.msg import Float64MultiArray, String
 
 from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.dynamics import RigidBodyDynamics
+from control_core.simulation.contact import ContactModel, ExternalWrench
 from control_core.simulation.drives import CascadedDrives, DriveGains
 from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot, watched_interfaces
+from control_core.simulation.wrench_sensor import WrenchSensor
+from control_core.world.description import WorldError, world_named
 from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, decode_float64_multi_array, encode_clock
-from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
+from ros_adapters.messages import (
+    MessageRejected,
+    pose_reference,
+    set_transform,
+    set_wrench,
+    time_msg,
+    wrench_vectors,
+)
 from ros_adapters.node_logging import log_parameter_changes
 from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
 
@@ -85,6 +102,13 @@ class RobotSimNode(ConfiguredNode):
                 raw=True,
             )
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
+        self.create_subscription(WrenchStamped, "external_wrench", self.on_external_wrench, 10)
+        self.last_push_rejection = ""
+        self.wrench_publisher = None
+        if self.sensor_frame:
+            self.wrench_publisher = self.create_publisher(WrenchStamped, "wrench", 10)
+            self.wrench_message = WrenchStamped()
+            self.wrench_message.header.frame_id = self.sensor_frame
         self.last_rejection = ""
         # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
@@ -131,6 +155,29 @@ class RobotSimNode(ConfiguredNode):
             )
         except ValueError as error:
             raise ValueError(f"end_effector_frame: {error}") from error
+        try:
+            world = world_named(values["world"])
+        except WorldError as error:
+            raise ValueError(f"world: {error}") from error
+        sensor_frame = ""
+        if values["wrench_sensor"]:
+            sensor_frame = values["wrench_sensor_frame"] or frame
+            if sensor_frame not in robot.frame_names:
+                raise ValueError(f"wrench_sensor_frame: the robot has no frame '{sensor_frame}'")
+        contact = ContactModel(robot, world, frame, sensor_frame or None, values["contact_slip_velocity"])
+        wrench_sensor = None
+        if sensor_frame:
+            try:
+                wrench_sensor = WrenchSensor(
+                    values["dt"],
+                    values["wrench_force_noise_std"],
+                    values["wrench_torque_noise_std"],
+                    values["wrench_bias"] or None,
+                    values["wrench_filter_time_constant"],
+                    values["wrench_noise_seed"],
+                )
+            except ValueError as error:
+                raise ValueError(f"wrench sensor: {error}") from error
         drives = None
         if values["lower_level_control"]:
             drives = CascadedDrives(
@@ -144,8 +191,11 @@ class RobotSimNode(ConfiguredNode):
             dynamics=dynamics,
             inverse_kinematics=inverse_kinematics,
             drives=drives,
+            contact=contact,
+            wrench_sensor=wrench_sensor,
         )
         self.robot, self.base_frame, self.sim, self.watched = robot, robot.base_frame, sim, watched
+        self.world, self.sensor_frame = world, sensor_frame
 
     def _watched_names(self) -> str:
         return ", ".join(interface.value for interface in Interface if interface in self.watched) or "no interface"
@@ -194,6 +244,29 @@ class RobotSimNode(ConfiguredNode):
             self._refuse(Interface.POSE, str(error))
         except Exception:
             self._stop_on_internal_error("the pose command", steps)
+
+    def on_external_wrench(self, message: WrenchStamped) -> None:
+        """A push: checked (a known frame, finite values) and held by the sim; refused with the reason."""
+        try:
+            frame = message.header.frame_id or self.base_frame
+            if frame not in self.robot.frame_names:
+                raise MessageRejected(f"frame_id '{frame}' is not a frame of {self.robot.name}")
+            force, torque = wrench_vectors(message.wrench)
+            self.sim.set_external_wrench(
+                ExternalWrench(self.robot.frame_id(frame), force, torque),
+                self.parameter_values["external_wrench_timeout"],
+            )
+        except MessageRejected as error:
+            self.sim.push_counters.rejected += 1
+            self._refuse_push(str(error))
+        except CommandRejected as error:
+            self._refuse_push(str(error))
+        except Exception:
+            self.internal_errors.record("the external wrench")
+
+    def _refuse_push(self, reason: str) -> None:
+        self.last_push_rejection = reason
+        self.refusal_warnings.warning(f"external_wrench refused: {reason}")
 
     def _stop_on_internal_error(self, where: str, steps: int) -> None:
         """A bug, not the input: logged and counted; the robot stops and holds (the watchdog's
@@ -259,6 +332,11 @@ class RobotSimNode(ConfiguredNode):
         if self.lockstep:
             self.clock_publisher.publish(encode_clock(stamp))
         sim = self.sim
+        if self.wrench_publisher is not None:  # before the state, so a controller stepping on the state has it
+            message = self.wrench_message
+            message.header.stamp = time_msg(stamp_ns)
+            set_wrench(message.wrench, sim.measured_wrench)
+            self.wrench_publisher.publish(message)
         self.state_publisher.publish(self.state_encoder.encode(stamp, sim.q, sim.velocity, sim.effort))
         if self.tf is not None and (
             not self.lockstep or time.monotonic() - self.last_tf_wall >= 1.0 / self.parameter_values["lockstep_tf_rate"]
@@ -305,6 +383,7 @@ class RobotSimNode(ConfiguredNode):
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
         counters = self.sim.counters
+        interaction, pushes = self.sim.interaction, self.sim.push_counters
         values: dict[str, Any] = {
             "mode": self.parameter_values["mode"],
             "active_interface": self.sim.interface.value,
@@ -320,6 +399,16 @@ class RobotSimNode(ConfiguredNode):
             "watchdog_trips": self.watchdog_trips,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
+            "world": self.parameter_values["world"],
+            "world_objects": len(self.world.objects),
+            "contacts": len(interaction.contacts),
+            "max_penetration": f"{interaction.max_penetration:.6g}",
+            "contact_steps": self.sim.contact_steps,
+            "wrench_sensor_frame": self.sensor_frame,
+            "measured_wrench": " ".join(f"{value:.4g}" for value in self.sim.measured_wrench),
+            "external_wrench_active": self.sim.push is not None,
+            "external_wrenches": f"{pushes.accepted} accepted, {pushes.rejected} refused",
+            "last_external_wrench_refusal": self.last_push_rejection,
             "internal_errors": self.internal_errors.count,
             "last_internal_error": self.internal_errors.last,
         }

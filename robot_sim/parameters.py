@@ -79,6 +79,63 @@ PARAMETERS = (
         maximum=60.0,
     ),
     ParameterSpec(
+        "world",
+        "",
+        "The world the robot touches: a shipped world by name (config/worlds/<name>.yaml) or a world file's path; "
+        "empty: none. Its contact forces act on the effort interface and the drives; the ideal interfaces are "
+        "position-stiff.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "contact_slip_velocity",
+        0.01,
+        "v_s [m/s] of the regularized Coulomb friction: below about this slip speed friction fades to zero.",
+        minimum=1e-6,
+        maximum=10.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "wrench_sensor",
+        True,
+        "A wrist force/torque sensor publishing `wrench` (the environment's wrench on the bodies beyond its frame).",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "wrench_sensor_frame",
+        "",
+        "The sensor's frame; empty: the end-effector frame (the tool flange).",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "wrench_force_noise_std", 0.0, "Sensor: white noise on each force axis [N], std.", minimum=0.0, read_only=True
+    ),
+    ParameterSpec(
+        "wrench_torque_noise_std",
+        0.0,
+        "Sensor: white noise on each torque axis [N m], std.",
+        minimum=0.0,
+        read_only=True,
+    ),
+    ParameterSpec(
+        "wrench_bias", [], "Sensor: constant bias [fx, fy, fz, mx, my, mz] [N, N m]; empty: none.", read_only=True
+    ),
+    ParameterSpec(
+        "wrench_filter_time_constant",
+        0.0,
+        "Sensor: time constant T [s] of its first-order low-pass filter; 0: none.",
+        minimum=0.0,
+        maximum=100.0,
+        read_only=True,
+    ),
+    ParameterSpec("wrench_noise_seed", 0, "Sensor: seed of the noise generator (a run repeats).", read_only=True),
+    ParameterSpec(
+        "external_wrench_timeout",
+        0.0,
+        "Seconds of sim time an external_wrench is held; 0: until the next one.",
+        minimum=0.0,
+        maximum=1e6,
+    ),
+    ParameterSpec(
         "watchdog_interfaces",
         [interface.value for interface in Interface if interface in STREAMED_INTERFACES],
         "The interfaces whose command stream the watchdog stops after command_timeout, any of velocity, "
@@ -101,9 +158,21 @@ SCHEMA = NodeSchema(
         Topic("position_commands", COMMAND, "q_d [rad or m], reached at most at the velocity limits."),
         Topic("effort_commands", COMMAND, "tau [N m or N]; the sim integrates the rigid-body dynamics."),
         Topic("pose_command", "geometry_msgs/msg/PoseStamped", "An end-effector pose in the base frame (IK)."),
+        Topic(
+            "external_wrench",
+            "geometry_msgs/msg/WrenchStamped",
+            "A push on the end effector, the vector in header.frame_id's axes (empty: the base frame); held "
+            "until the next one or external_wrench_timeout.",
+        ),
     ),
     publishes=(
         Topic("joint_states", "sensor_msgs/msg/JointState", "Name, position, velocity, effort, every step."),
+        Topic(
+            "wrench",
+            "geometry_msgs/msg/WrenchStamped",
+            "The wrist sensor (wrench_sensor): the environment's wrench on the tool in the sensor frame, about its "
+            "origin, stamped like joint_states, every step.",
+        ),
         Topic("robot_description", "std_msgs/msg/String", "The URDF in use, transient local."),
         Topic("/clock", "rosgraph_msgs/msg/Clock", "The sim's time, in lockstep mode."),
         Topic("/tf, /tf_static", "tf2_msgs/msg/TFMessage", "Link transforms from the FK (publish_tf)."),

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Twist, Vector3
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Twist, Vector3, Wrench
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import (
     JointTrajectory,
@@ -254,3 +254,15 @@ def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) ->
             vectors.append(_finite(np.asarray(values, dtype=float)[order], f"joint reference point {number}'s {field}"))
         samples.append((stamp + time_ns(point.time_from_start), JointReference(*vectors)))
     return samples
+
+
+def wrench_vectors(wrench: Wrench) -> tuple[np.ndarray, np.ndarray]:
+    """(force [N], torque [N m]) of a geometry_msgs/Wrench; `MessageRejected` when not finite."""
+    force = np.array([wrench.force.x, wrench.force.y, wrench.force.z])
+    torque = np.array([wrench.torque.x, wrench.torque.y, wrench.torque.z])
+    return _finite(force, "the wrench's force"), _finite(torque, "the wrench's torque")
+
+
+def set_wrench(wrench: Wrench, values: np.ndarray) -> None:
+    """Write [fx, fy, fz, mx, my, mz] [N, N m] into a geometry_msgs/Wrench."""
+    wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z = values.tolist()

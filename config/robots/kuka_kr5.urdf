@@ -207,7 +207,15 @@
     <child link="tool0"/>
     <origin xyz="0 0 0.08" rpy="0 0 0"/>
   </joint>
-  <link name="tool0"/>
+  <link name="tool0">
+    <!-- the tool: a probe ball r 0.01 m centred on the flange, 1 cm beyond its face, so it is
+         what touches first when the tool presses on a surface (no mass: the sensor reads the
+         environment's wrench alone) -->
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.01"/></geometry>
+    </collision>
+  </link>
   <transmission name="joint_a1_transmission">
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="joint_a1"/>

@@ -11,6 +11,16 @@ Interfaces (notes 000), the last command stream received is the active one:
 With `drives` (realistic lower-level control, notes 001), velocity and position commands go
 through per-joint cascaded controllers that compute torques for the same dynamics.
 
+Contact and pushes (`contact`, control_core.simulation.contact): the world's contact forces and
+a user's `ExternalWrench` on the end effector act on the robot as joint torques tau_env = J^T f.
+On the effort interface and with the drives they enter the rigid-body dynamics at every sub-step,
+H qdd + C qd + G = tau + tau_env - losses. On the ideal velocity, position and pose interfaces the
+robot is position-stiff, as an industrial robot: it moves as commanded whatever pushes it, the
+contact force is what the environment's spring gives at the commanded motion, and the effort
+reported is what the motors then deliver, the motion's inverse dynamics minus tau_env.
+The wrist sensor (`wrench_sensor`) reads the environment's wrench on the bodies beyond its frame
+at every step (`measured_wrench`).
+
 Limits: positions stay within [lower, upper], velocities within the velocity limits and
 torques within the effort limits; every clamped command is counted.
 Passive joints (effort limit 0 in the URDF, `RobotModel.actuated` False): the effort interface
@@ -40,7 +50,9 @@ from control_core.time import seconds
 if TYPE_CHECKING:
     from control_core.inverse_kinematics import InverseKinematics
     from control_core.model.dynamics import RigidBodyDynamics
+    from control_core.simulation.contact import ContactModel, ExternalWrench, Interaction
     from control_core.simulation.drives import CascadedDrives
+    from control_core.simulation.wrench_sensor import WrenchSensor
 
 
 class CommandRejected(ValueError):
@@ -149,6 +161,9 @@ class SimulatedRobot:
         inverse_kinematics: the solver of the pose interface.
         drives: per-joint cascaded control for the velocity and position interfaces, sampled
             at the dynamics' sub-steps (built with dt / substeps).
+        contact: the world's contact and the push on the end effector; None: neither.
+        wrench_sensor: the wrist sensor's imperfections (the frame is the contact model's);
+            None: the reading is the true wrench.
     """
 
     def __init__(
@@ -160,6 +175,8 @@ class SimulatedRobot:
         dynamics: RigidBodyDynamics | None = None,
         inverse_kinematics: InverseKinematics | None = None,
         drives: CascadedDrives | None = None,
+        contact: ContactModel | None = None,
+        wrench_sensor: WrenchSensor | None = None,
     ) -> None:
         if not np.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be finite and > 0, got {dt}")
@@ -206,6 +223,16 @@ class SimulatedRobot:
         #: Effort commands that asked for torque at a passive joint (it was clamped to zero there).
         self.passive_torque_commands = 0
         self._effort_torque = self._effort_clamp(self._effort_command)
+        self.contact = contact
+        self.wrench_sensor = wrench_sensor
+        #: The push held on the end effector (None: none) and the sim time [ns] it ends (None: never).
+        self.push: ExternalWrench | None = None
+        self.push_end_ns: int | None = None
+        self.push_counters = CommandCounters()
+        self.contact_steps = 0  #: steps that ended with at least one contact
+        self._interaction: Interaction | None = None
+        self._interaction_state: tuple[np.ndarray, np.ndarray] | None = None
+        self._sense()
 
     # Time --------------------------------------------------------------------------------
     @property
@@ -320,9 +347,55 @@ class SimulatedRobot:
         if self.drives is not None:
             self.drives.reset(self.q)
 
+    def set_external_wrench(self, push: ExternalWrench, timeout: float = 0.0) -> None:
+        """Hold `push` on the end effector from now on, for `timeout` seconds of sim time (0: until
+        the next one); a push with non-finite values raises `CommandRejected` and changes nothing."""
+        if self.contact is None:
+            self.push_counters.rejected += 1
+            raise CommandRejected("this sim has no contact model: external wrenches need one")
+        if not (np.isfinite(push.force).all() and np.isfinite(push.torque).all()):
+            self.push_counters.rejected += 1
+            raise CommandRejected(
+                f"external wrench has non-finite values: force {push.force.tolist()}, torque {push.torque.tolist()}"
+            )
+        self.push_counters.accepted += 1
+        self.push = push
+        self.push_end_ns = self.time_ns + round(timeout * 1e9) if timeout > 0.0 else None
+        self._interaction_state = None  # the torques change with the push
+
+    @property
+    def interaction(self) -> Interaction | None:
+        """The environment's action at the current state (None: no contact model)."""
+        return self._interaction
+
+    @property
+    def measured_wrench(self) -> np.ndarray:
+        """The wrist sensor's reading (6,) [N, N m] at the current state (zeros without a contact model)."""
+        return self._measured_wrench
+
+    def _environment_torques(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
+        """tau_env at (q, qd) (None: nothing acts), reusing the evaluation of the same state."""
+        if self.contact is None:
+            return None
+        state = self._interaction_state
+        if state is None or not (np.array_equal(state[0], q) and np.array_equal(state[1], qd)):
+            self._interaction = self.contact.evaluate(q, qd, self.push)
+            self._interaction_state = (q, qd)
+        return self._interaction.joint_torques
+
+    def _sense(self) -> None:
+        """The interaction at the current state and the sensor's reading of it."""
+        if self._environment_torques(self.q, self.velocity) is None:
+            self._measured_wrench = np.zeros(6)
+            return
+        if self._interaction.contacts:
+            self.contact_steps += 1
+        wrench = self._interaction.sensor_wrench
+        self._measured_wrench = wrench if self.wrench_sensor is None else self.wrench_sensor.measure(wrench)
+
     # Integration -------------------------------------------------------------------------
     def step(self) -> None:
-        """Advance one dt on the active interface, then t <- t + dt."""
+        """Advance one dt on the active interface, then t <- t + dt; a push whose time is up ends."""
         q_before = self.q
         if self.interface is Interface.EFFORT:
             if self.holding:
@@ -339,6 +412,9 @@ class SimulatedRobot:
                 step = np.minimum(np.maximum(step, self._step_lower), self._step_upper)
             self._move(step / self.dt, q_before + step)
         self.steps += 1
+        if self.push_end_ns is not None and self.time_ns >= self.push_end_ns:
+            self.push, self.push_end_ns, self._interaction_state = None, None, None
+        self._sense()
 
     def _move(self, velocity: np.ndarray, q_next: np.ndarray | None = None) -> None:
         """A kinematic step q <- q + qdot dt (qdot is what the ideal interface commands; q_next
@@ -354,12 +430,16 @@ class SimulatedRobot:
                 q_next = clamped
         if self.dynamics is not None:
             self.effort = self.dynamics.inverse_dynamics(q_next, velocity, (velocity - self.velocity) / self.dt)
+            environment = self._environment_torques(q_next, velocity)
+            if environment is not None:
+                self.effort = self.effort - environment  # the motors hold against the environment too
         self.q, self.velocity = q_next, velocity
 
     def _integrate_dynamics(self, torque_of=None, constant_torque: np.ndarray | None = None) -> None:
         """Sub-steps of the rigid-body dynamics with tau = torque_of(q, qd) at each, clamped to
-        the effort limits, or tau = constant_torque (already clamped) at every one; positions
-        and velocities kept within their limits."""
+        the effort limits, or tau = constant_torque (already clamped) at every one, plus the
+        environment's tau_env(q, qd) at each; positions and velocities kept within their limits.
+        The effort reported is the motors' tau."""
         dynamics = self.dynamics
         substeps = dynamics.substeps
         h = self.dt / substeps
@@ -368,7 +448,8 @@ class SimulatedRobot:
         for _ in range(substeps):
             if torque_of is not None:
                 tau = self._effort_clamp(torque_of(q, qd))
-            q, qd = dynamics.substep(q, qd, tau, h)
+            environment = self._environment_torques(q, qd)
+            q, qd = dynamics.substep(q, qd, tau if environment is None else tau + environment, h)
             if self.enforce_limits:
                 q, qd = self._within_limits(q, qd)
         self.q, self.velocity, self.effort = q, qd, tau

@@ -238,3 +238,13 @@ def shipped_world(name: str) -> World:
         available = ", ".join(sorted(p.stem for p in worlds_directory().glob("*.yaml")))
         raise WorldError(f"no shipped world '{name}'; the shipped worlds are {available}")
     return load_world(path)
+
+
+def world_named(name_or_path: str) -> World:
+    """A shipped world by name (e.g. 'kr5_table'), or a world file by path (a name ending in .yaml or
+    .yml, or containing a '/'); '' is the empty world. `WorldError` in one line."""
+    if not name_or_path:
+        return World()
+    if Path(name_or_path).suffix in (".yaml", ".yml") or "/" in name_or_path:
+        return load_world(name_or_path)
+    return shipped_world(name_or_path)

@@ -43,7 +43,7 @@ from control_core.model.robot_model import Kinematics, RobotModel, RobotModelErr
 from control_core.planning.collision import CollisionChecker, CollisionModelError
 from control_core.planning.planner import PLANNERS, Graph, JointSpacePlanner, PlanningError
 from control_core.references.time_optimal import ParametrizationError, TimeOptimalParametrization
-from control_core.world.description import World, WorldError, load_world, shipped_world
+from control_core.world.description import World, WorldError, world_named
 from control_core.world.geometry import contains
 
 FULL_TURN = 2.0 * math.pi
@@ -176,15 +176,11 @@ def draw_phase_plane(axis, parametrization: TimeOptimalParametrization, path: np
     return trajectory.duration
 
 
-def _world(name_or_file: str) -> World:
-    return load_world(name_or_file) if Path(name_or_file).suffix in (".yaml", ".yml") else shipped_world(name_or_file)
-
-
 def cspace_plot(arguments: argparse.Namespace) -> str:
     """Draw both figures; a one-paragraph summary."""
     try:
         robot = RobotModel.shipped(arguments.robot)
-        world = _world(arguments.world)
+        world = world_named(arguments.world)
         checker = CollisionChecker(robot, world, margin=arguments.margin)
         continuous = robot.joint_names if arguments.wrap else ()
         planner = JointSpacePlanner(checker, arguments.planner, continuous_joints=continuous, seed=arguments.seed)

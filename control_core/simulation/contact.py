@@ -1,0 +1,264 @@
+"""What the environment does to the robot: compliant contact with the world, a user's push, and
+what a wrist force/torque sensor feels of them (notes 001: tau = J^T gamma, the wrist sensor).
+
+Contact. The robot's collision geometry (its URDF's <collision> elements) against the world's
+objects (control_core.world), with pinocchio's geometry model and coal: for each pair
+(robot body, object) coal gives the signed distance s (negative when they overlap: then -s is
+the penetration depth, by GJK/EPA), the unit normal and a witness point on each body. With n the
+unit normal from the object into the robot, d = -s >= 0 the penetration, p the contact point
+(midway between the witness points) and v_p the velocity of the robot's point at p,
+
+    d' = -n . v_p                                          penetration rate [m/s]
+    f_n = max(0, k d + c d')                               compliant normal force [N], never pulling
+    v_t = v_p - (n . v_p) n                                slip velocity [m/s]
+    f_t = -mu f_n tanh(|v_t| / v_s) v_t / |v_t|            regularized Coulomb friction, |f_t| < mu f_n
+    f = f_n n + f_t                                        the force on the robot at p [N, world axes]
+
+with the object's stiffness k [N/m], damping c [N s/m] and friction coefficient mu (the world
+file's). tanh smooths the sign of the slip as the joints' friction does (control_core.model.
+dynamics): its slope mu f_n / v_s at zero slip is a viscous damping; v_s trades how well the
+contact sticks (a tool at rest under a tangential push F < mu f_n creeps at about
+v_s atanh(F / (mu f_n))) against the sub-step it needs to stay stable.
+
+Joint torques, by the kineto-static duality: a force f at the point p of the body on joint j
+acts on the joints as tau = J_p(q)^T f, J_p the point's linear Jacobian; computed as the wrench
+F = [f; (p - o_j) x f] at the joint's origin o_j, in world axes, through the joint's world-aligned
+Jacobian J_j (6, n): tau = J_j^T F (pinocchio's getJointJacobian, LOCAL_WORLD_ALIGNED).
+
+A push (`ExternalWrench`): force f_E and torque m_E expressed in the axes of a frame E of the
+model, applied at the end-effector frame's origin: in world axes f = R_E f_E, m = R_E m_E, and
+tau = J_ee^T [f; m] with J_ee the end effector's world-aligned frame Jacobian.
+
+The wrist sensor at frame S (origin o_S, rotation R_S) measures what acts on the bodies beyond
+it (the geometry attached to S or to a frame below S in the frame tree, and the push when the end
+effector is S or below it), expressed in S and taken about o_S:
+
+    f_S = R_S^T sum f,     m_S = R_S^T sum (m + (p - o_S) x f)
+
+The robot's own tool inertia is not part of the reading (the shipped tools are massless).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from control_core.model.robot_model import RobotModel
+from control_core.world.description import World
+from control_core.world.geometry import WORLD_PREFIX, add_world
+
+#: v_s [m/s]: below about this slip speed the friction fades smoothly to zero.
+DEFAULT_SLIP_VELOCITY = 0.01
+
+_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class ContactPoint:
+    """One robot body touching one world object.
+
+    Attributes:
+        robot_geometry: the robot's collision geometry (pinocchio's name, e.g. 'tool0_0').
+        world_object: the object's name in the world file.
+        point: p (3,) [m], world frame: midway between the two witness points.
+        normal: n (3,), unit, from the object into the robot (the direction f_n pushes it).
+        depth: d >= 0 [m], the penetration. depth_rate: d' [m/s].
+        force: f (3,) [N], world axes: what the object exerts on the robot at p.
+        sensed: whether the body is beyond the wrist sensor (its force is in the reading).
+    """
+
+    robot_geometry: str
+    world_object: str
+    point: np.ndarray
+    normal: np.ndarray
+    depth: float
+    depth_rate: float
+    force: np.ndarray
+    sensed: bool
+
+
+@dataclass(frozen=True)
+class ExternalWrench:
+    """A push on the end effector: force [N] and torque [N m] in the axes of `frame` (a frame id)."""
+
+    frame: int
+    force: np.ndarray
+    torque: np.ndarray
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """The environment's action on the robot at one state.
+
+    Attributes:
+        contacts: the touching pairs.
+        joint_torques: tau_env (n,) [N m or N], the contacts' and the push's J^T f.
+        sensor_wrench: (6,) [f_S; m_S] [N, N m] in the sensor frame about its origin (zeros
+            without a sensor).
+    """
+
+    contacts: tuple[ContactPoint, ...]
+    joint_torques: np.ndarray
+    sensor_wrench: np.ndarray
+
+    @property
+    def max_penetration(self) -> float:
+        """The deepest penetration [m] (0 with no contact)."""
+        return max((contact.depth for contact in self.contacts), default=0.0)
+
+
+def normal_force(stiffness: float, damping: float, depth: float, depth_rate: float) -> float:
+    """f_n = max(0, k d + c d') [N]: a spring-damper on the penetration that never pulls."""
+    return max(0.0, stiffness * depth + damping * depth_rate)
+
+
+def friction_force(friction: float, normal: float, slip: np.ndarray, slip_velocity: float) -> np.ndarray:
+    """f_t = -mu f_n tanh(|v_t| / v_s) v_t / |v_t| [N]; zero at zero slip."""
+    speed = float(np.linalg.norm(slip))
+    if speed == 0.0 or normal == 0.0:
+        return np.zeros(3)
+    return (-friction * normal * math.tanh(speed / slip_velocity) / speed) * slip
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (numpy's cross costs about ten times more on them)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _beyond(model: pin.Model, frame: int, ancestor: int) -> bool:
+    """Whether `frame` is `ancestor` or below it in the model's frame tree."""
+    while True:
+        if frame == ancestor:
+            return True
+        if frame == 0:
+            return False
+        frame = model.frames[frame].parentFrame
+
+
+class ContactModel:
+    """Contact forces of one robot in one world, the push on its end effector, and the wrist sensor.
+
+    Args:
+        robot: the model; its URDF's <collision> elements are the geometry that touches.
+        world: the objects (their stiffness, damping, friction).
+        end_effector_frame: where an `ExternalWrench` is applied.
+        sensor_frame: the wrist sensor's frame, or None for no sensor.
+        slip_velocity: v_s [m/s] > 0 of the regularized friction.
+
+    `evaluate(q, qd, push)` runs forward kinematics, the geometry placements and the distances
+    once on the model's own data (pinocchio's computeJointJacobians, updateGeometryPlacements,
+    computeDistances), and returns the `Interaction`.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        world: World,
+        end_effector_frame: str,
+        sensor_frame: str | None = None,
+        slip_velocity: float = DEFAULT_SLIP_VELOCITY,
+    ) -> None:
+        if not (math.isfinite(slip_velocity) and slip_velocity > 0.0):
+            raise ValueError(f"the slip velocity must be finite and > 0 m/s, got {slip_velocity}")
+        self.robot, self.world, self.slip_velocity = robot, world, float(slip_velocity)
+        model = robot.model
+        self.end_effector = robot.frame_id(end_effector_frame)
+        self.sensor = None if sensor_frame is None else robot.frame_id(sensor_frame)
+        geometry_model = pin.buildGeomFromUrdfString(model, robot.urdf, pin.GeometryType.COLLISION)
+        robot_ids = [i for i, g in enumerate(geometry_model.geometryObjects) if g.parentJoint > 0]
+        world_ids = add_world(world, geometry_model)
+        self._pairs: list[tuple[int, str, str, float, float, float, bool]] = []
+        for robot_id in robot_ids:
+            body = geometry_model.geometryObjects[robot_id]
+            sensed = self.sensor is not None and _beyond(model, body.parentFrame, self.sensor)
+            for world_id, item in zip(world_ids, world.objects, strict=True):
+                geometry_model.addCollisionPair(pin.CollisionPair(robot_id, world_id))
+                contact = item.contact
+                self._pairs.append(
+                    (
+                        body.parentJoint,
+                        body.name,
+                        item.name,
+                        contact.stiffness,
+                        contact.damping,
+                        contact.friction,
+                        sensed,
+                    )
+                )
+        self.geometry_model = geometry_model
+        self.push_sensed = self.sensor is not None and _beyond(model, self.end_effector, self.sensor)
+        self._data = model.createData()
+        self._geometry_data = pin.GeometryData(geometry_model)
+        self._idle = Interaction((), np.zeros(model.nv), np.zeros(6))  # nothing to touch, no push
+
+    @property
+    def world_geometry_names(self) -> list[str]:
+        return [g.name.removeprefix(WORLD_PREFIX) for g in self.geometry_model.geometryObjects if g.parentJoint == 0]
+
+    def evaluate(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> Interaction:
+        """The contacts, tau_env and the sensor's wrench at (q, qd) with the push (module docstring)."""
+        if push is None and not self._pairs:
+            return self._idle
+        model, data = self.robot.model, self._data
+        pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
+        torques = np.zeros(model.nv)
+        sensor_force, sensor_torque = np.zeros(3), np.zeros(3)
+        sensor_origin = np.zeros(3)
+        if self.sensor is not None:
+            sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
+            sensor_origin = sensor_placement.translation
+        contacts: list[ContactPoint] = []
+        if self._pairs:
+            geometry_model, geometry_data = self.geometry_model, self._geometry_data
+            pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
+            for index, pair in enumerate(self._pairs):
+                # coal's boolean test first (about half a distance's cost); the signed distance,
+                # normal and witness points only for the pairs that overlap
+                if not pin.computeCollision(geometry_model, geometry_data, index):
+                    continue
+                pin.computeDistance(geometry_model, geometry_data, index)
+                result = geometry_data.distanceResults[index]
+                if result.min_distance >= 0.0:
+                    continue
+                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD_ALIGNED)
+                contact, wrench = self._contact(pair, result, jacobian @ qd)
+                contacts.append(contact)
+                torques += jacobian.T @ wrench
+                if contact.sensed:
+                    sensor_force += contact.force
+                    sensor_torque += _cross(contact.point - sensor_origin, contact.force)
+        if push is not None:
+            rotation = pin.updateFramePlacement(model, data, push.frame).rotation
+            force, torque = rotation @ push.force, rotation @ push.torque
+            end_effector = pin.updateFramePlacement(model, data, self.end_effector).translation
+            jacobian = pin.getFrameJacobian(model, data, self.end_effector, _WORLD_ALIGNED)
+            torques += jacobian.T @ np.concatenate([force, torque])
+            if self.push_sensed:
+                sensor_force += force
+                sensor_torque += torque + _cross(end_effector - sensor_origin, force)
+        if self.sensor is None:
+            sensor_wrench = np.zeros(6)
+        else:
+            rotation = data.oMf[self.sensor].rotation
+            sensor_wrench = np.concatenate([rotation.T @ sensor_force, rotation.T @ sensor_torque])
+        return Interaction(tuple(contacts), torques, sensor_wrench)
+
+    def _contact(self, pair: tuple, result: object, twist: np.ndarray) -> tuple[ContactPoint, np.ndarray]:
+        """One touching pair, its joint moving with `twist` [v_o; omega] (world axes): the contact point
+        and force, and the wrench [f; (p - o_j) x f] at the joint's origin."""
+        joint, body, item, stiffness, damping, friction, sensed = pair
+        normal = -np.asarray(result.normal)  # coal's normal points from the robot body into the object
+        point = 0.5 * (np.asarray(result.getNearestPoint1()) + np.asarray(result.getNearestPoint2()))
+        origin = self._data.oMi[joint].translation
+        velocity = twist[:3] + _cross(twist[3:], point - origin)
+        normal_speed = float(normal @ velocity)
+        depth, depth_rate = -float(result.min_distance), -normal_speed
+        pushing = normal_force(stiffness, damping, depth, depth_rate)
+        force = pushing * normal + friction_force(
+            friction, pushing, velocity - normal_speed * normal, self.slip_velocity
+        )
+        wrench = np.concatenate([force, _cross(point - origin, force)])
+        return ContactPoint(body, item, point, normal, depth, depth_rate, force, sensed), wrench
