@@ -211,6 +211,11 @@
     <!-- the tool: a probe ball r 0.01 m centred on the flange, 1 cm beyond its face, so it is
          what touches first when the tool presses on a surface (no mass: the sensor reads the
          environment's wrench alone) -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.01"/></geometry>
+      <material name="kuka_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.01"/></geometry>
