@@ -154,3 +154,33 @@ def test_chromium_draws_the_robot_of_the_exported_html(tmp_path):
     assert robot_count > 2000, f"expected the KR5's orange in > 2000 pixels, saw {robot_count}"
     assert empty_count < 300, f"expected next to no orange without the robot, saw {empty_count}"
     assert np.mean(np.any(with_robot != without, axis=2)) > 0.005
+
+
+def test_the_world_objects_are_drawn_at_their_poses() -> None:
+    """Each object of kr5_table and a plane/sphere/cylinder world at its pose; a cylinder's axis along z."""
+    from control_core.world.description import parse_world, shipped_world
+
+    robot = RobotModel.shipped("kuka_kr5")
+    table = shipped_world("kr5_table")
+    scene = RobotScene(robot, world=table)
+    for item in table.objects:
+        path = f"meshcat/world/{item.name}"
+        assert scene.recorder.has_object(path), path
+        np.testing.assert_allclose(scene.recorder.transform(path)[:3, 3], item.position, atol=1e-12)
+    shapes = parse_world(
+        {
+            "objects": [
+                {"name": "floor", "shape": "plane", "pose": {"xyz": [0, 0, 0.1]}},
+                {"name": "ball", "shape": "sphere", "radius": 0.1, "pose": {"xyz": [0.5, 0, 0.3]}},
+                {"name": "post", "shape": "cylinder", "radius": 0.05, "length": 0.4, "pose": {"rpy": [0.3, 0, 0]}},
+            ]
+        }
+    )
+    scene = RobotScene(robot, world=shapes)
+    floor = scene.recorder.transform("meshcat/world/floor")
+    assert floor[2, 3] == pytest.approx(0.1 - 0.0005)  # its top face on the plane
+    post = scene.recorder.transform("meshcat/world/post")
+    rotation = pin.rpy.rpyToMatrix(0.3, 0.0, 0.0)
+    np.testing.assert_allclose(post[:3, 1], rotation[:, 2], atol=1e-12)  # meshcat's cylinder axis (y) on z
+    np.testing.assert_allclose(scene.recorder.transform("meshcat/world/ball")[:3, 3], [0.5, 0, 0.3], atol=1e-12)
+    assert not RobotScene(robot).recorder.has_object("meshcat/world/table")

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from control_core.model.robot_model import RobotModel, RobotModelError
+from control_core.world.description import World, world_named
 from graph_tools.plots.run_data import PlotRunError, Run, read_bag
 from graph_tools.recording.bags import BagReadError
 from graph_tools.views import meshcat_server
@@ -78,25 +79,32 @@ def load(bag: str | Path, robot: RobotModel | None = None, run: Run | None = Non
 
 
 def bag_view(
-    bag: str | Path, output: str | Path, robot: RobotModel | None = None, run: Run | None = None
+    bag: str | Path,
+    output: str | Path,
+    robot: RobotModel | None = None,
+    run: Run | None = None,
+    world: World | None = None,
 ) -> tuple[Path, int]:
-    """Write the bag's animated scene to `output` (HTML); returns the file and its frame count.
+    """Write the bag's animated scene (with `world`'s objects) to `output` (HTML); returns the file
+    and its frame count.
 
     `run`: the bag as read_bag read it already (the bag is then not read again).
     """
-    return write_view(bag, *load(bag, robot, run), output)
+    return write_view(bag, *load(bag, robot, run), output, world)
 
 
-def write_view(bag: str | Path, robot: RobotModel, run: RecordedRun, output: str | Path) -> tuple[Path, int]:
+def write_view(
+    bag: str | Path, robot: RobotModel, run: RecordedRun, output: str | Path, world: World | None = None
+) -> tuple[Path, int]:
     """Write the loaded run's animated scene to `output` (HTML); returns the file and its frame count."""
-    return export_run(robot, run, output, f"{Path(bag).name}: {robot.name}")
+    return export_run(robot, run, output, f"{Path(bag).name}: {robot.name}", world=world)
 
 
-def serve_view(robot: RobotModel, run: RecordedRun) -> None:
+def serve_view(robot: RobotModel, run: RecordedRun, world: World | None = None) -> None:
     """Show the animated scene on a meshcat server (127.0.0.1) until Ctrl-C."""
     window = meshcat_server.start()
     try:
-        RobotScene(robot, SceneRecorder(forward_to=window)).animate(run)
+        RobotScene(robot, SceneRecorder(forward_to=window), world=world).animate(run)
         print(f"bag_view: open {window.web_url} (Ctrl-C ends)", flush=True)
         while window.server_proc.poll() is None:
             time.sleep(0.5)
@@ -112,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--html", help="the HTML file to write (default: <bag>.html next to the bag)")
     parser.add_argument("--robot", help="a shipped robot, instead of the bag's robot_description")
     parser.add_argument("--robot-description-file", help="a URDF file, instead of the bag's robot_description")
+    parser.add_argument("--world", default="", help="a shipped world by name, or a world file, to draw")
     parser.add_argument("--serve", action="store_true", help="also show it on a meshcat server until Ctrl-C")
     arguments = parser.parse_args(argv)
     output = arguments.html or str(Path(arguments.bag.rstrip("/")).with_suffix(".html"))
@@ -121,14 +130,15 @@ def main(argv: list[str] | None = None) -> int:
             robot = RobotModel.from_file(arguments.robot_description_file)
         elif arguments.robot:
             robot = RobotModel.shipped(arguments.robot)
+        world = world_named(arguments.world)
         start = time.monotonic()
         robot, run = load(arguments.bag, robot)  # kept for --serve
-        path, frames = write_view(arguments.bag, robot, run, output)
+        path, frames = write_view(arguments.bag, robot, run, output, world)
         size, seconds = path.stat().st_size / 1e6, time.monotonic() - start
         print(f"bag_view: wrote {path} ({size:.1f} MB, {frames} frames, {seconds:.2f} s)")
         if arguments.serve:
-            serve_view(robot, run)
-    except (BagViewError, RobotModelError, ValueError) as error:
+            serve_view(robot, run, world)
+    except (BagViewError, RobotModelError, ValueError) as error:  # WorldError is a ValueError
         print(f"bag_view: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
     return 0

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from control_core.references.pose_reference import PoseReference
+from control_core.world.description import WorldError, world_named
 from graph_tools.views import meshcat_server
 from graph_tools.views.parameters import LIVE_VIEW, LIVE_VIEW_PARAMETERS
 from graph_tools.views.scene import RobotScene, SceneRecorder
@@ -49,7 +50,11 @@ class LiveViewNode(ConfiguredNode):
         elif values["serve"]:
             self.window = meshcat_server.start()
         self.scene = RobotScene(
-            self.robot, SceneRecorder(forward_to=self.window), self.end_effector_frame, values["path_length"]
+            self.robot,
+            SceneRecorder(forward_to=self.window),
+            self.end_effector_frame,
+            values["path_length"],
+            world=self.world,
         )
         self.joint_order = JointOrder(self.robot.joint_names)
         self.pending_positions: np.ndarray | None = None
@@ -79,7 +84,11 @@ class LiveViewNode(ConfiguredNode):
                 raise ValueError(f"end_effector_frame: {error}") from error
             if values["path_length"] < 2:
                 raise ValueError(f"path_length must be at least 2, got {values['path_length']}")
-            self.robot, self.end_effector_frame = robot, end_effector_frame
+            try:
+                world = world_named(values["world"])
+            except WorldError as error:
+                raise ValueError(f"world: {error}") from error
+            self.robot, self.end_effector_frame, self.world = robot, end_effector_frame, world
 
     def on_joint_states(self, message: JointState) -> None:
         try:

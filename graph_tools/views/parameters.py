@@ -13,6 +13,12 @@ LIVE_VIEW_PARAMETERS = (
     ParameterSpec(
         "rate", 30.0, "Scene updates per wall second, at most [Hz].", minimum=0.1, maximum=240.0, read_only=True
     ),
+    ParameterSpec(
+        "world",
+        "",
+        "The world's objects to draw: a shipped world by name or a world file's path; empty: none.",
+        read_only=True,
+    ),
     ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
     ParameterSpec("serve", True, "Start a meshcat server on 127.0.0.1; false: keep the scene only.", read_only=True),
     ParameterSpec(

@@ -1,9 +1,10 @@
-"""The 3D scene of a run in meshcat: the robot, the target frame and the paths.
+"""The 3D scene of a run in meshcat: the robot, the world's objects, the target frame and the paths.
 
 The robot is drawn from its URDF's <visual> elements by pinocchio's MeshcatVisualizer (the
 geometry model of `pin.buildGeomFromUrdfString`); the target frame H_d is three rods (x red,
-y green, z blue); the end-effector path (by FK of q) and the reference path s_d are
-polylines. No rclpy here: the live_view node and bag_view drive this core.
+y green, z blue); the world's objects (control_core.world) are grey solids at their poses (a
+plane is a 4 m square, 1 mm thick, its top face on the plane); the end-effector path (by FK of
+q) and the reference path s_d are polylines. No rclpy here: the live_view node and bag_view drive this core.
 
 Every meshcat command goes through a `SceneRecorder`, a meshcat window that keeps the scene
 tree, as meshcat's server does, and forwards the command to a live server if it has one.
@@ -41,8 +42,12 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
 
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
+from control_core.world.description import World, WorldObject
 
-ROBOT, TARGET = "robot", "target"
+ROBOT, TARGET, WORLD = "robot", "target", "world"
+#: The world's objects: colour and opacity; a plane's drawn square [m] and thickness [m].
+WORLD_COLOR, WORLD_OPACITY = 0x9E9E9E, 0.6
+PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
 END_EFFECTOR_PATH, REFERENCE_PATH = "paths/end_effector", "paths/reference"
 END_EFFECTOR_COLOR, REFERENCE_COLOR = 0x1F77B4, 0xFF7F0E  # matplotlib's tab:blue and tab:orange, as plot_run
 #: The target frame's axes: length and radius of the x (red), y (green), z (blue) rods [m].
@@ -221,6 +226,7 @@ class RobotScene:
         recorder: the window the commands go to (a new one with no server by default).
         end_effector_frame: the frame whose path is traced (default: the robot's default).
         path_capacity: points kept per path.
+        world: the static objects to draw (none by default).
     """
 
     def __init__(
@@ -229,6 +235,7 @@ class RobotScene:
         recorder: SceneRecorder | None = None,
         end_effector_frame: str | None = None,
         path_capacity: int = 5000,
+        world: World | None = None,
     ) -> None:
         self.robot = robot
         self.recorder = recorder or SceneRecorder()
@@ -246,6 +253,30 @@ class RobotScene:
         self._stale_paths: set[str] = set()
         self.show(robot.initial_positions)
         self.place_camera()
+        for item in (world or World()).objects:
+            self.draw_object(item)
+
+    def draw_object(self, item: WorldObject) -> None:
+        """One world object at `world/<name>`, at its pose in the base frame."""
+        material = mg.MeshLambertMaterial(color=WORLD_COLOR, opacity=WORLD_OPACITY, transparent=True)
+        size = item.dimensions
+        shape_in_object = np.eye(4)
+        if item.shape == "box":
+            geometry = mg.Box(list(size["size"]))
+        elif item.shape == "sphere":
+            geometry = mg.Sphere(size["radius"])
+        elif item.shape == "cylinder":
+            geometry = mg.Cylinder(size["length"], size["radius"])
+            shape_in_object = AXIS_PLACEMENTS["z"].copy()  # meshcat's cylinder axis (y) onto z, centred
+            shape_in_object[:3, 3] = 0.0
+        else:  # plane: the solid z <= 0 of its frame, drawn as a thin square under z = 0
+            geometry = mg.Box([PLANE_SIZE, PLANE_SIZE, PLANE_THICKNESS])
+            shape_in_object[2, 3] = -PLANE_THICKNESS / 2
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = item.rotation, item.position
+        node = self.viewer[f"{WORLD}/{item.name}"]
+        node.set_object(geometry, material)
+        node.set_transform(pose @ shape_in_object)
 
     def place_camera(self) -> None:
         """Look at the base from CAMERA_DIRECTION times the robot's reach at its initial q."""
@@ -347,9 +378,15 @@ class RobotScene:
 
 
 def export_run(
-    robot: RobotModel, run: RecordedRun, output: str | Path, title: str, end_effector_frame: str | None = None
+    robot: RobotModel,
+    run: RecordedRun,
+    output: str | Path,
+    title: str,
+    end_effector_frame: str | None = None,
+    world: World | None = None,
 ) -> tuple[Path, int]:
-    """The run's animated scene as one self-contained HTML file; returns it and its frame count."""
-    scene = RobotScene(robot, SceneRecorder(), end_effector_frame)
+    """The run's animated scene (with the world's objects) as one self-contained HTML file;
+    returns it and its frame count."""
+    scene = RobotScene(robot, SceneRecorder(), end_effector_frame, world=world)
     frames = scene.animate(run)
     return scene.recorder.write_html(output, title), frames
