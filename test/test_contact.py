@@ -270,3 +270,32 @@ def test_wrench_sensor_noise_bias_and_filter() -> None:
     response = np.array([filtered.measure(step) for _ in range(50)])
     times = dt * np.arange(1, 51)
     assert np.allclose(response, np.outer(1 - np.exp(-times / time_constant), step), atol=1e-12)
+
+
+def test_drives_pressing_into_the_table_feel_the_contact() -> None:
+    """lower_level_control: the drives track a position target 2 mm into a slab; the contact
+    force acts on the dynamics, so the robot stops short of the target, the sensor reads the
+    contact (k d + c d', in tool0) and the joints balance: tau + J^T f = G at rest."""
+    from control_core.simulation.drives import CascadedDrives, DriveGains
+
+    dynamics = RigidBodyDynamics(KR5, 10)
+    drives = CascadedDrives(KR5, DriveGains.for_robot(KR5), 0.01 / 10, model=dynamics.model)
+    q0 = PRESS_SEED
+    world = plane_world(probe_bottom(q0) - 1e-3)  # 1 mm below the ball at q0
+    sim = SimulatedRobot(
+        KR5, 0.01, q0, dynamics=dynamics, drives=drives, contact=ContactModel(KR5, world, "tool0", "tool0")
+    )
+    assert sim.interaction.contacts == ()
+    down = np.linalg.solve(_jacobian(q0), np.array([0, 0, -3e-3, 0, 0, 0]))  # 2 mm into the slab
+    sim.set_position_command(q0 + down)
+    for _ in range(400):
+        sim.step()
+    (contact,) = sim.interaction.contacts
+    assert 0.0 < contact.depth < 2e-3  # the position loop's stiffness against the table's
+    normal = STIFFNESS * contact.depth + DAMPING * contact.depth_rate
+    assert contact.force[2] == pytest.approx(normal, abs=1e-9) and normal > 1.0
+    tool = placement(sim.q, "tool0").rotation
+    np.testing.assert_allclose(sim.measured_wrench[:3], tool.T @ contact.force, atol=1e-9)
+    assert np.abs(sim.velocity).max() < 1e-3
+    residual = sim.effort + sim.interaction.joint_torques - dynamics.gravity(sim.q)
+    assert np.abs(residual).max() < 0.05 * np.abs(sim.interaction.joint_torques).max()

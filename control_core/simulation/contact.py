@@ -195,6 +195,16 @@ class ContactModel:
         self._idle = Interaction((), np.zeros(model.nv), np.zeros(6))  # nothing to touch, no push
 
     @property
+    def has_pairs(self) -> bool:
+        """Whether any robot geometry can touch any object (False in an empty world)."""
+        return bool(self._pairs)
+
+    @property
+    def idle(self) -> Interaction:
+        """The interaction when nothing touches and nothing pushes."""
+        return self._idle
+
+    @property
     def world_geometry_names(self) -> list[str]:
         return [g.name.removeprefix(WORLD_PREFIX) for g in self.geometry_model.geometryObjects if g.parentJoint == 0]
 
@@ -208,6 +218,7 @@ class ContactModel:
         sensor_force, sensor_torque = np.zeros(3), np.zeros(3)
         sensor_origin = np.zeros(3)
         if self.sensor is not None:
+            # the SE3 updateFramePlacement returns (reading data.oMf copies the frames' vector)
             sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
             sensor_origin = sensor_placement.translation
         contacts: list[ContactPoint] = []
@@ -242,7 +253,7 @@ class ContactModel:
         if self.sensor is None:
             sensor_wrench = np.zeros(6)
         else:
-            rotation = data.oMf[self.sensor].rotation
+            rotation = sensor_placement.rotation
             sensor_wrench = np.concatenate([rotation.T @ sensor_force, rotation.T @ sensor_torque])
         return Interaction(tuple(contacts), torques, sensor_wrench)
 

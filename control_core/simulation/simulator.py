@@ -374,8 +374,8 @@ class SimulatedRobot:
         return self._measured_wrench
 
     def _environment_torques(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
-        """tau_env at (q, qd) (None: nothing acts), reusing the evaluation of the same state."""
-        if self.contact is None:
+        """tau_env at (q, qd) (None: nothing can act), reusing the evaluation of the same state."""
+        if self.contact is None or (self.push is None and not self.contact.has_pairs):
             return None
         state = self._interaction_state
         if state is None or not (np.array_equal(state[0], q) and np.array_equal(state[1], qd)):
@@ -386,11 +386,13 @@ class SimulatedRobot:
     def _sense(self) -> None:
         """The interaction at the current state and the sensor's reading of it."""
         if self._environment_torques(self.q, self.velocity) is None:
-            self._measured_wrench = np.zeros(6)
-            return
-        if self._interaction.contacts:
+            self._interaction = None if self.contact is None else self.contact.idle
+            self._interaction_state = None
+            wrench = np.zeros(6)
+        else:
+            wrench = self._interaction.sensor_wrench
+        if self._interaction is not None and self._interaction.contacts:
             self.contact_steps += 1
-        wrench = self._interaction.sensor_wrench
         self._measured_wrench = wrench if self.wrench_sensor is None else self.wrench_sensor.measure(wrench)
 
     # Integration -------------------------------------------------------------------------
