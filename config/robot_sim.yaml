@@ -13,3 +13,7 @@ robot_sim:
     ik_position_tolerance: 0.0001     # [m]
     ik_orientation_tolerance: 0.001   # [rad]
     ik_position_only: false      # true for arms that cannot attain any orientation (planar ones)
+    world: ""                    # a shipped world (kr5_table, wall) or a world file: contact; "" none
+    wrench_sensor: true          # the wrist F/T sensor on `wrench`, at wrench_sensor_frame ("": tool0)
+    wrench_filter_time_constant: 0.0  # [s] sensor low-pass; 0: ideal (and no noise, no bias by default)
+    external_wrench_timeout: 0.0 # [s] of sim time an external_wrench is held; 0: until the next one

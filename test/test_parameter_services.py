@@ -31,7 +31,7 @@ NODES = {
 }
 #: Array parameters whose default is the empty list, by the node that declares them (README, issue 11).
 EMPTY_BY_DEFAULT = {
-    "robot_sim": {"initial_positions"},
+    "robot_sim": {"initial_positions", "wrench_bias"},
     "kinematic_controller": {"tasks", "obstacles", "supervised_frames"},
     "kinematic_controller_with_a_stack": {"obstacles", "supervised_frames", "reach.frames", "reach.offset"},
     "waypoints_publisher": {"orientations_rpy"},

@@ -167,7 +167,13 @@ class ContactModel:
         model = robot.model
         self.end_effector = robot.frame_id(end_effector_frame)
         self.sensor = None if sensor_frame is None else robot.frame_id(sensor_frame)
-        geometry_model = pin.buildGeomFromUrdfString(model, robot.urdf, pin.GeometryType.COLLISION)
+        geometry_model = pin.GeometryModel()
+        if world.objects:  # an empty world needs no collision geometry (nor the meshes it may name)
+            try:
+                geometry_model = pin.buildGeomFromUrdfString(model, robot.urdf, pin.GeometryType.COLLISION)
+            except (RuntimeError, ValueError) as error:
+                reason = " ".join(str(error).split())
+                raise ValueError(f"cannot build the collision geometry of '{robot.name}': {reason}") from error
         robot_ids = [i for i, g in enumerate(geometry_model.geometryObjects) if g.parentJoint > 0]
         world_ids = add_world(world, geometry_model)
         self._pairs: list[tuple[int, str, str, float, float, float, bool]] = []
