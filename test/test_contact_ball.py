@@ -36,11 +36,7 @@ BALL_URDF = f"""<robot name="ball_on_slides">
   {_slide("z", "carriage_y", "ball", "0 0 1")}
 </robot>"""
 FLOOR = parse_world(
-    {
-        "objects": [
-            {"name": "floor", "shape": "plane", "stiffness": STIFFNESS, "damping": DAMPING, "friction": FRICTION}
-        ]
-    }
+    {"objects": [{"name": "floor", "shape": "plane", "stiffness": STIFFNESS, "damping": DAMPING, "friction": FRICTION}]}
 )
 
 
