@@ -155,3 +155,31 @@ def test_the_server_ends_when_its_parent_is_killed():
     while time.monotonic() < deadline and process_alive(server_pid):
         time.sleep(0.1)
     assert not process_alive(server_pid), "the meshcat server outlived its parent, killed with -9"
+
+
+def test_live_view_draws_the_measured_force_from_the_sensor_frame(graph):
+    """A `wrench` in tool0's axes: an arrow from tool0's origin along R f, force_scale |f| long."""
+    from geometry_msgs.msg import WrenchStamped
+
+    view = graph.add(LiveViewNode, serve=False, rate=50.0, force_scale=0.02)
+    probe = Probe(graph)
+    wrenches = probe.node.create_publisher(WrenchStamped, "wrench", 10)
+    graph.spin_until(lambda: probe.connected(view) and wrenches.get_subscription_count() > 0, 10, "live_view")
+    q = np.array([0.3, -1.2, 0.4, 0.2, 0.9, -0.5])
+    probe.publish_state(q)
+    graph.spin_until(lambda: view.shown_positions is not None, 5, "the state shown")
+    message = WrenchStamped()
+    message.header.frame_id = "tool0"
+    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = 3.0, -4.0, 12.0
+    wrenches.publish(message)
+    graph.spin_until(lambda: view.scene.recorder.has_object("meshcat/force"), 5, "the force arrow")
+    kinematics = Kinematics(ROBOT)
+    kinematics.update(q)
+    tool = kinematics.placement(ROBOT.frame_id("tool0"))
+    force = tool.rotation @ np.array([3.0, -4.0, 12.0])  # |f| = 13 N: a 0.26 m arrow
+    arrow = view.scene.recorder.transform("meshcat/force")
+    np.testing.assert_allclose(arrow[:3, 1], 0.02 * force, atol=1e-12)
+    np.testing.assert_allclose(arrow[:3, 3], tool.translation + 0.5 * 0.02 * force, atol=1e-12)
+    message.header.frame_id = "gripper"
+    wrenches.publish(message)
+    graph.spin_until(lambda: view.rejected["wrench"] == 1, 5, "the unknown frame refused")

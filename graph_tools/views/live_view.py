@@ -17,17 +17,18 @@ from typing import Any
 
 import numpy as np
 import rclpy.clock
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
 from control_core.world.description import WorldError, world_named
 from graph_tools.views import meshcat_server
 from graph_tools.views.parameters import LIVE_VIEW, LIVE_VIEW_PARAMETERS
 from graph_tools.views.scene import RobotScene, SceneRecorder
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, pose_reference, reference_samples
+from ros_adapters.messages import MessageRejected, pose_reference, reference_samples, wrench_vectors
 from ros_adapters.node_support import (
     OK,
     WARN,
@@ -60,10 +61,14 @@ class LiveViewNode(ConfiguredNode):
         self.pending_positions: np.ndarray | None = None
         self.pending_targets: list[PoseReference] = []
         self.states = self.updates = 0
-        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0}
+        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0, "wrench": 0}
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
+        self.create_subscription(WrenchStamped, "wrench", self.on_wrench, 1)
+        self.kinematics = Kinematics(self.robot)
+        self.shown_positions: np.ndarray | None = None
+        self.pending_wrench: tuple[int, np.ndarray] | None = None
         self.timer = self.create_timer(1.0 / values["rate"], self.update, clock=rclpy.clock.Clock())
         self.diagnostics = Diagnostics(self, self.report)
         if self.url:
@@ -89,6 +94,7 @@ class LiveViewNode(ConfiguredNode):
             except WorldError as error:
                 raise ValueError(f"world: {error}") from error
             self.robot, self.end_effector_frame, self.world = robot, end_effector_frame, world
+            self.force_scale = values["force_scale"]
 
     def on_joint_states(self, message: JointState) -> None:
         try:
@@ -110,13 +116,32 @@ class LiveViewNode(ConfiguredNode):
         except MessageRejected as error:
             self.refuse_input("target_pose", str(error))
 
+    def on_wrench(self, message: WrenchStamped) -> None:
+        """The wrist sensor's reading: its force, drawn from the sensor frame's origin."""
+        try:
+            if message.header.frame_id not in self.robot.frame_names:
+                raise MessageRejected(f"frame_id '{message.header.frame_id}' is not a frame of {self.robot.name}")
+            force, _ = wrench_vectors(message.wrench)
+        except MessageRejected as error:
+            self.refuse_input("wrench", str(error))
+            return
+        self.pending_wrench = (self.robot.frame_id(message.header.frame_id), force)
+
     def update(self) -> None:
-        """Draw what came since the last update: the newest q, every target sample's position."""
-        if self.pending_positions is None and not self.pending_targets:
+        """Draw what came since the last update: the newest q, every target sample's position, the
+        newest measured force (at the newest q)."""
+        if self.pending_positions is None and not self.pending_targets and self.pending_wrench is None:
             return
         if self.pending_positions is not None:
             self.scene.show(self.pending_positions, trace=True)
+            self.shown_positions = self.pending_positions
             self.pending_positions = None
+        if self.pending_wrench is not None and self.shown_positions is not None:
+            frame, force = self.pending_wrench
+            self.kinematics.update(self.shown_positions)
+            placement = self.kinematics.placement(frame)
+            self.scene.show_force(placement.translation, placement.rotation @ force, self.force_scale)
+            self.pending_wrench = None
         if self.pending_targets:
             *passed, newest = self.pending_targets
             for target in passed:

@@ -19,6 +19,14 @@ LIVE_VIEW_PARAMETERS = (
         "The world's objects to draw: a shipped world by name or a world file's path; empty: none.",
         read_only=True,
     ),
+    ParameterSpec(
+        "force_scale",
+        0.01,
+        "Length of the measured force's arrow per newton [m/N] (the `wrench` topic).",
+        minimum=1e-6,
+        maximum=10.0,
+        read_only=True,
+    ),
     ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
     ParameterSpec("serve", True, "Start a meshcat server on 127.0.0.1; false: keep the scene only.", read_only=True),
     ParameterSpec(
@@ -35,6 +43,7 @@ LIVE_VIEW = NodeSchema(
         Topic("joint_states", "sensor_msgs/msg/JointState", "The robot's pose and the end-effector path."),
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "The target frame H_d and its path."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target."),
+        Topic("wrench", "geometry_msgs/msg/WrenchStamped", "The wrist sensor's force, drawn as an arrow."),
     ),
     publishes=(Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Scene updates, 1 Hz."),),
 )

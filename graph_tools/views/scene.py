@@ -44,7 +44,9 @@ from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.world.description import World, WorldObject
 
-ROBOT, TARGET, WORLD = "robot", "target", "world"
+ROBOT, TARGET, WORLD, FORCE = "robot", "target", "world", "force"
+#: The measured force's arrow: radius [m] and colour (a unit cylinder scaled to the force's length).
+FORCE_RADIUS, FORCE_COLOR = 0.005, 0xD62728
 #: The world's objects: colour and opacity; a plane's drawn square [m] and thickness [m].
 WORLD_COLOR, WORLD_OPACITY = 0x9E9E9E, 0.6
 PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
@@ -250,11 +252,35 @@ class RobotScene:
         self.end_effector_path = PathTrace(path_capacity)
         self.reference_path = PathTrace(path_capacity)
         self._target_shown = False
+        self._force_shown = False
         self._stale_paths: set[str] = set()
         self.show(robot.initial_positions)
         self.place_camera()
         for item in (world or World()).objects:
             self.draw_object(item)
+
+    def show_force(self, origin: np.ndarray, force: np.ndarray, scale: float) -> None:
+        """The measured force f [N, base frame] as an arrow from `origin` [m], `scale` [m/N] long per
+        newton (a zero force hides it): meshcat's unit cylinder along y, its y axis turned onto f
+        and stretched to scale |f|, its base at the origin."""
+        if not self._force_shown:
+            material = mg.MeshLambertMaterial(color=FORCE_COLOR)
+            self.viewer[FORCE].set_object(mg.Cylinder(1.0, FORCE_RADIUS), material)
+            self._force_shown = True
+        length = float(np.linalg.norm(force)) * scale
+        transform = np.eye(4)
+        if length > 0.0:
+            direction = np.asarray(force, float) / np.linalg.norm(force)
+            # an orthonormal frame whose y is the force's direction
+            helper = np.array([1.0, 0, 0]) if abs(direction[0]) < 0.9 else np.array([0, 0, 1.0])
+            x_axis = np.cross(direction, helper)
+            x_axis /= np.linalg.norm(x_axis)
+            transform[:3, :3] = np.column_stack([x_axis, direction * length, np.cross(x_axis, direction)])
+            transform[:3, 3] = np.asarray(origin, float) + 0.5 * length * direction
+        else:
+            transform[:3, :3] = 0.0  # collapsed to a point: hidden
+            transform[:3, 3] = origin
+        self.viewer[FORCE].set_transform(transform)
 
     def draw_object(self, item: WorldObject) -> None:
         """One world object at `world/<name>`, at its pose in the base frame."""
