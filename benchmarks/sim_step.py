@@ -8,6 +8,10 @@ the interface under test, so the robot keeps moving through different configurat
 - velocity / position (ideal): u = 0.5 sin(pi t) rad/s, q_d = q_0 + 0.25 sin(pi t) rad;
 - effort: tau = G(q) + K (q_d - q) - B qdot (gravity compensation and a joint PD, computed
   untimed from the state), integrated in 10 sub-steps: 10 aba calls a step;
+- effort in kr5_table (robot_sim -p world:=kr5_table): the same PD motion, which stays clear of
+  the table, so each sub-step runs the contact model's checks and finds nothing; and a press:
+  the tool held 2 mm into the table top by the PD (one contact at every sub-step: distance,
+  normal, friction and J^T f);
 - velocity / position with lower_level_control: control_core.simulation.drives CascadedDrives(robot,
   DriveGains.for_robot(robot), dt / substeps, model=dynamics.model), sampled at each of the
   10 sub-steps (drive torque with G(q), then aba).
@@ -27,11 +31,13 @@ import numpy as np
 import pinocchio as pin
 
 import benchmarks  # noqa: F401 - isolates ROS before anything starts it
-from benchmarks.report import collector_off, render, statistics_us
+from benchmarks.report import collector_off, render, statistics_us, target
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
+from control_core.simulation.contact import ContactModel
 from control_core.simulation.drives import CascadedDrives, DriveGains
 from control_core.simulation.simulator import SimulatedRobot
+from control_core.world.description import World, shipped_world
 
 ROBOT = "kuka_kr5"
 DT = 0.001
@@ -44,6 +50,11 @@ FREQUENCY = 0.5  # Hz of the commanded motion
 VELOCITY_AMPLITUDE = 0.5  # rad/s
 POSITION_AMPLITUDE = 0.25  # rad
 HOLD_BANDWIDTH = 10.0  # rad/s of the effort row's joint PD
+#: tool0 pointing down over kr5_table's table at (0.2, 0.55), the probe ball 1 mm into the top
+#: (test_contact's pressing pose), and the press: 1 mm deeper along the tool's axis.
+PRESS = np.array([1.2228, -1.1698, 0.2989, 0.0021, 0.8709, 1.2241])
+PRESS_DEPTH = 1e-3
+CONTACT_TARGET = 2.0  # contact step / plain effort step, at most
 
 COLUMNS = [
     ("label", "what (KR5, dt 1 ms)"),
@@ -62,13 +73,22 @@ def phase(count: int) -> np.ndarray:
     return np.sin(2.0 * np.pi * FREQUENCY * t + np.linspace(0.0, 1.0, 6)[None, :])
 
 
-def build(robot: RobotModel, drives: bool, dynamics_model: bool = True) -> SimulatedRobot:
-    """The sim as robot_sim builds it (robot_sim/node.py RobotSimNode.configure)."""
+def build(
+    robot: RobotModel,
+    drives: bool,
+    dynamics_model: bool = True,
+    world: World | None = None,
+    initial_positions: np.ndarray | None = None,
+) -> SimulatedRobot:
+    """The sim as robot_sim builds it (robot_sim/node.py RobotSimNode.configure); with `world`, its
+    contact model and the wrist sensor at the end effector."""
     dynamics = RigidBodyDynamics(robot, SUBSTEPS) if dynamics_model else None
     lower_level = None
     if drives:
         lower_level = CascadedDrives(robot, DriveGains.for_robot(robot), DT / SUBSTEPS, model=dynamics.model)
-    return SimulatedRobot(robot, DT, dynamics=dynamics, drives=lower_level)
+    frame = robot.default_end_effector
+    contact = None if world is None else ContactModel(robot, world, frame, frame)
+    return SimulatedRobot(robot, DT, initial_positions, dynamics=dynamics, drives=lower_level, contact=contact)
 
 
 def time_steps(sim: SimulatedRobot, before: Callable[[int], None], count: int) -> np.ndarray:
@@ -136,25 +156,27 @@ def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
         streamed("position (ideal): q = q_d within the velocity limits", "position", IDEAL_STEPS, None, drives=False),
     ]
 
-    sim = build(robot, drives=False)
-    dynamics = sim.dynamics
-    inertia = np.diag(dynamics.mass_matrix(q0))
-    stiffness, damping = HOLD_BANDWIDTH**2 * inertia, 2.0 * HOLD_BANDWIDTH * inertia
-    positions = series["position"]
-
-    def effort_command(k: int, s: SimulatedRobot = sim) -> None:
-        tau = dynamics.gravity(s.q) + stiffness * (positions[k] - s.q) - damping * s.velocity
-        s.set_effort_command(tau)
-
-    rows.append(
-        measure_steps(
-            f"effort: rigid-body dynamics, {SUBSTEPS} sub-steps ({SUBSTEPS} aba)",
-            sim,
-            effort_command,
-            DYNAMIC_STEPS,
-            SUBSTEPS,
-        )
+    table = shipped_world("kr5_table")
+    press_jacobian = pin.computeFrameJacobian(
+        robot.model, robot.model.createData(), PRESS, robot.frame_id("tool0"), pin.LOCAL_WORLD_ALIGNED
     )
+    press_target = PRESS + np.linalg.solve(press_jacobian, np.array([0, 0, -PRESS_DEPTH, 0, 0, 0]))
+    for label, world, start, targets in (
+        (f"effort: rigid-body dynamics, {SUBSTEPS} sub-steps ({SUBSTEPS} aba)", None, q0, series["position"]),
+        ("  effort in kr5_table, clear of it (contact checks)", table, q0, series["position"]),
+        ("  effort pressing kr5_table's table (1 contact)", table, PRESS, np.tile(press_target, (len(wave), 1))),
+    ):
+        sim = build(robot, drives=False, world=world, initial_positions=start)
+        dynamics = sim.dynamics
+        inertia = np.diag(dynamics.mass_matrix(start))
+        stiffness, damping = HOLD_BANDWIDTH**2 * inertia, 2.0 * HOLD_BANDWIDTH * inertia
+
+        def effort_command(k: int, s: SimulatedRobot = sim, d=dynamics, kp=stiffness, kd=damping, q_d=targets) -> None:
+            s.set_effort_command(d.gravity(s.q) + kp * (q_d[k] - s.q) - kd * s.velocity)
+
+        row = measure_steps(label, sim, effort_command, DYNAMIC_STEPS, SUBSTEPS)
+        row["contacts"] = 0 if sim.interaction is None else len(sim.interaction.contacts)
+        rows.append(row)
     for interface in ("velocity", "position"):
         label = f"{interface} + lower_level_control drives, {SUBSTEPS} sub-steps"
         rows.append(streamed(label, interface, DYNAMIC_STEPS, SUBSTEPS, drives=True))
@@ -202,6 +224,8 @@ def run() -> dict[str, Any]:
     parts = substep_rows(robot)
     by_label = {row["label"]: row for row in rows}
     effort = next(row for label, row in by_label.items() if label.startswith("effort"))
+    pressing = next(row for label, row in by_label.items() if "pressing" in label)
+    clear = next(row for label, row in by_label.items() if "clear of it" in label)
     drives = next(row for label, row in by_label.items() if label.startswith("velocity + lower"))
     moved = max(float(np.max(np.abs(np.asarray(row["final_q"]) - robot.initial_positions))) for row in rows)
     notes = [
@@ -212,14 +236,28 @@ def run() -> dict[str, Any]:
         f"per dynamics sub-step: effort {effort['substep_us']:.1f} us, velocity with drives "
         f"{drives['substep_us']:.1f} us; '% of 1 ms' is the median step against a 1 kHz tick.",
     ]
+    notes.append(
+        f"contact: the pressing run ended with {pressing['contacts']} contact(s), the clear one with "
+        f"{clear['contacts']}; step cost against plain effort: clear {clear['median_us'] / effort['median_us']:.2f}x, "
+        f"pressing {pressing['median_us'] / effort['median_us']:.2f}x."
+    )
     for row in rows:
         row.pop("final_q")
+        row.pop("contacts", None)
     return {
         "name": "sim_step",
         "title": "sim step: SimulatedRobot.step() on the KR5 per interface (core, no ROS)",
         "columns": COLUMNS,
         "rows": rows + parts,
-        "targets": [],
+        "targets": [
+            target(
+                "effort step pressing the table / plain effort step, medians",
+                pressing["median_us"] / effort["median_us"],
+                CONTACT_TARGET,
+                "x",
+                at_most=True,
+            )
+        ],
         "notes": notes,
     }
 

@@ -236,8 +236,7 @@ class ContactModel:
                 # normal and witness points only for the pairs that overlap
                 if not pin.computeCollision(geometry_model, geometry_data, index):
                     continue
-                pin.computeDistance(geometry_model, geometry_data, index)
-                result = geometry_data.distanceResults[index]
+                result = pin.computeDistance(geometry_model, geometry_data, index)
                 if result.min_distance >= 0.0:
                     continue
                 jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD_ALIGNED)
