@@ -228,9 +228,11 @@ class ContactModel:
             sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
             sensor_origin = sensor_placement.translation
         contacts: list[ContactPoint] = []
+        geometry_model, geometry_data = self.geometry_model, self._geometry_data
         if self._pairs:
-            geometry_model, geometry_data = self.geometry_model, self._geometry_data
             pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
+        # one C++ call for the common case, nothing touching (stops at the first overlap)
+        if self._pairs and pin.computeCollisions(geometry_model, geometry_data, True):
             for index, pair in enumerate(self._pairs):
                 # coal's boolean test first (about half a distance's cost); the signed distance,
                 # normal and witness points only for the pairs that overlap
