@@ -130,7 +130,9 @@ class RobotSimNode(ConfiguredNode):
         self.get_logger().info(
             f"{self.robot.name}: {self.robot.nq} joints {self.robot.joint_names}, {values['mode']} mode, "
             f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}, "
-            f"watchdog on {self._watched_names()}"
+            f"watchdog on {self._watched_names()}; world "
+            f"{values['world'] or '(none)'} ({len(self.world.objects)} objects), wrench sensor at "
+            f"{self.sensor_frame or '(off)'}"
         )
 
     def configure(self, values: dict[str, Any]) -> None:
