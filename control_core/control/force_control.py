@@ -1,0 +1,341 @@
+r"""Force control around the kinematic controller: admittance, hybrid force/position, impedance (notes 001).
+
+Wrenches are 6-vectors gamma = [f; mu] (force [N], moment [N m]). The measured wrench f_m
+(the wrist sensor's) and the desired one f_ref (`wrench_reference`) are both the wrench the
+environment exerts on the tool, so that f_m - f_ref = 0 is the goal; the notes' gamma, the
+wrench the tool exerts on the environment, is their negative. Both are moved to the end
+effector's origin, in world-aligned axes, by `wrench_at_point`, and read per axis in the
+task frame (`control.frame.id`, evaluated at the current q as ros2_controllers'
+admittance_controller does): w = R_t^T (f_m - f_ref) per linear and angular block, with the
+axes x, y, z, rx, ry, rz of the task frame.
+
+Admittance (velocity and position interfaces; Hogan's F(s) = (M_d s^2 + K_d s + K_p) X~(s)
+with the force as input): per selected axis i, the offset e_i of the compliant reference
+from the pose reference obeys
+
+    M_i e_i'' + D_i e_i' + K_i e_i = w_i,    D_i = 2 zeta_i sqrt(M_i K_i)
+
+(ros2_controllers' `admittance.mass`, `damping_ratio`, `stiffness`, `selected_axes`; with
+K_i = 0 its D_i is 0 too, as theirs). With the pose reference x_ref held, x = x_ref + e is
+the issue's M_d x'' + D_d x' + K_d (x - x_ref) = f_m - f_ref, whose rest is
+x_ss = x_ref + (f_m - f_ref) / K_d.
+
+Hybrid force/position (the notes' direct force control closed outside a velocity-controlled
+robot, with a selection matrix S in the task frame): along force-controlled axes a PI force
+loop gives the velocity
+
+    e_i' = k_P,i w_i + k_I,i integral(w_i) dt,
+
+along the others e_i = 0 and the pose reference rules (the artificial constraints: the
+peg-in-hole's f_z, mu_x, mu_y force-controlled, the rest position-controlled). With a
+position-stiff robot and a contact of stiffness k, f' = -k e', so the loop rests only at
+w = 0: the contact force equals f_ref.
+
+Both are linear per axis, x' = A x + B w; each control cycle advances the state over dt with
+w held (zero-order hold), exactly: [x(t + dt); w] = expm([[A, B], [0, 0]] dt) [x(t); w]
+(scipy.linalg.expm, once per parameter set). The cycle at t_k measures w_k, advances to
+t_k + dt and hands the pose task the reference
+
+    s_c = s_ref + R_t e_lin,   R_c = Exp(R_t e_ang) R_ref,
+    v_c = v_ref + R_t e_lin',  omega_c = omega_ref + R_t e_ang'
+
+(and the accelerations likewise), so the task's feedforward carries the filter's motion.
+When the measured wrench goes stale the filter stops: the offset is held, its velocity set
+to zero, the integral kept.
+
+Impedance (effort interface, no sensor needed): with x~ = [s_d - s_e; log(R_d R_e^T)] and
+x~' = [v_d; omega_d] - J qd,
+
+    tau = J^T (K x~ + D x~' - f_ref) + g(q),   K = diag_t(K_p), D = diag_t(K_d) in the task frame,
+
+J the end effector's geometric Jacobian (world-aligned) and g(q) pinocchio's gravity. At rest
+against the environment, tau = g - J^T f_m gives f_m = f_ref + K x~ (kineto-static duality
+tau = J^T gamma): on an axis with zero stiffness the contact wrench is f_ref. The robot's own
+inertia stays (no inertia shaping).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import Kinematics
+from control_core.references.pose_reference import PoseReference
+
+#: The task frame's axes, in the order of every per-axis parameter (ros2_controllers' order).
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+FORCE_MODES = ("none", "admittance", "hybrid", "impedance")
+
+
+def _six(name: str, values: object, minimum: float = 0.0) -> np.ndarray:
+    """Six finite numbers >= minimum, one per axis, or a ValueError naming the parameter."""
+    array = np.asarray(values, dtype=float)
+    if array.shape != (6,) or not np.all(np.isfinite(array)) or np.any(array < minimum):
+        raise ValueError(
+            f"{name} must be 6 finite numbers >= {minimum:g} (axes {', '.join(AXES)}), "
+            f"got {np.asarray(values).tolist()}"
+        )
+    return array
+
+
+def _selection(name: str, values: object) -> np.ndarray:
+    selected = list(values)
+    if len(selected) != 6 or not all(isinstance(v, bool | np.bool_) for v in selected):
+        raise ValueError(f"{name} must be 6 booleans (axes {', '.join(AXES)}), got {selected}")
+    return np.array(selected, dtype=bool)
+
+
+def wrench_at_point(placement: pin.SE3, wrench: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """A wrench [f; mu] given in a frame at its origin (`placement` = that frame's pose in the world)
+    as the same wrench in world-aligned axes at `point` [m]: f_w = R f, mu_w = R mu + (p - point) x f_w
+    (pinocchio's action of SE3 on a Force)."""
+    in_world = placement.act(pin.Force(np.asarray(wrench, dtype=float)))
+    return pin.SE3(np.eye(3), np.asarray(point, dtype=float)).actInv(in_world).vector
+
+
+def _rotate(rotation: np.ndarray, six: np.ndarray) -> np.ndarray:
+    """Both 3-blocks of a 6-vector rotated by R."""
+    return np.concatenate((rotation @ six[:3], rotation @ six[3:]))
+
+
+class AxisFilter(ABC):
+    r"""Six independent linear systems x_i' = A_i x_i + B_i w_i (x_i = [e_i, z_i]), stepped exactly under ZOH.
+
+    `output` gives (e, e', e'') per axis from the state and the held input: e = x_0,
+    e' = C_v x + d_v w, e'' = C_a x + d_a w (the rows the subclasses define).
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, dt: float, selected: np.ndarray) -> None:
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"the control period must be finite and > 0, got {dt}")
+        self.dt = float(dt)
+        self.selected = selected
+        augmented = np.zeros((6, 3, 3))
+        augmented[:, :2, :2], augmented[:, :2, 2] = a * dt, b * dt
+        exponentials = np.array([scipy.linalg.expm(m) for m in augmented])
+        self._ad, self._bd = exponentials[:, :2, :2], exponentials[:, :2, 2]
+        self.reset()
+
+    def step(self, w: np.ndarray) -> None:
+        """x <- Ad x + Bd w over dt with w held; unselected axes see no input and stay at rest."""
+        self.last_input = np.where(self.selected, w, 0.0)
+        self.state = np.einsum("aij,aj->ai", self._ad, self.state) + self._bd * self.last_input[:, None]
+        self.held = False
+
+    def hold(self) -> None:
+        """The stale-input stop: the offset held, its rate zero (the integral of the PI kept)."""
+        self.last_input = np.zeros(6)
+        self.held = True
+
+    def reset(self) -> None:
+        """Back to rest: no offset, no rate, no integral."""
+        self.state = np.zeros((6, 2))
+        self.last_input = np.zeros(6)
+        self.held = False
+
+    def offset(self) -> np.ndarray:
+        """e per axis, in the task frame."""
+        return self.state[:, 0].copy()
+
+    def rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(e', e'') per axis at the state with the last input held; zero while held."""
+        if self.held:
+            return np.zeros(6), np.zeros(6)
+        return self._rates()
+
+    @abstractmethod
+    def _rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(e', e'') from the state and the last input."""
+
+
+class Admittance(AxisFilter):
+    r"""M e'' + D e' + K e = w per axis, D = 2 zeta sqrt(M K); the state [e, e'].
+
+    Args:
+        mass: M_i > 0 [kg, kg m^2]. damping_ratio: zeta_i >= 0. stiffness: K_i >= 0 [N/m, N m/rad].
+        selected_axes: the axes the admittance acts on (the others keep e = 0).
+        dt: the control period [s].
+    """
+
+    def __init__(
+        self, mass: object, damping_ratio: object, stiffness: object, selected_axes: object, dt: float
+    ) -> None:
+        self.mass = _six("admittance.mass", mass, 1e-9)
+        self.stiffness = _six("admittance.stiffness", stiffness)
+        self.damping_ratio = _six("admittance.damping_ratio", damping_ratio)
+        self.damping = 2.0 * self.damping_ratio * np.sqrt(self.mass * self.stiffness)
+        a = np.zeros((6, 2, 2))
+        a[:, 0, 1] = 1.0
+        a[:, 1, 0], a[:, 1, 1] = -self.stiffness / self.mass, -self.damping / self.mass
+        b = np.zeros((6, 2))
+        b[:, 1] = 1.0 / self.mass
+        super().__init__(a, b, dt, _selection("admittance.selected_axes", selected_axes))
+
+    def hold(self) -> None:
+        super().hold()
+        self.state[:, 1] = 0.0  # so that the offset does not move on when the wrench comes back
+
+    def _rates(self) -> tuple[np.ndarray, np.ndarray]:
+        e, velocity = self.state[:, 0], self.state[:, 1]
+        return velocity.copy(), (self.last_input - self.damping * velocity - self.stiffness * e) / self.mass
+
+    def __repr__(self) -> str:
+        return (
+            f"Admittance(axes={[a for a, s in zip(AXES, self.selected, strict=True) if s]}, M={self.mass.tolist()}, "
+            f"D={self.damping.tolist()}, K={self.stiffness.tolist()})"
+        )
+
+
+class ForcePI(AxisFilter):
+    r"""e' = k_P w + k_I z, z' = w per force-controlled axis; the state [e, z].
+
+    Args:
+        proportional_gain: k_P,i >= 0 [m/s per N, rad/s per N m].
+        integral_gain: k_I,i >= 0 [m/s per N s, rad/s per N m s].
+        selected_axes: S, the force-controlled axes.
+        dt: the control period [s].
+    """
+
+    def __init__(self, proportional_gain: object, integral_gain: object, selected_axes: object, dt: float) -> None:
+        self.proportional_gain = _six("hybrid.proportional_gain", proportional_gain)
+        self.integral_gain = _six("hybrid.integral_gain", integral_gain)
+        selected = _selection("hybrid.selected_axes", selected_axes)
+        if np.any(selected & (self.proportional_gain == 0.0) & (self.integral_gain == 0.0)):
+            raise ValueError("hybrid: a force-controlled axis needs a proportional or an integral gain > 0")
+        a = np.zeros((6, 2, 2))
+        a[:, 0, 1] = self.integral_gain
+        b = np.stack((self.proportional_gain, np.ones(6)), axis=1)
+        super().__init__(a, b, dt, selected)
+
+    def _rates(self) -> tuple[np.ndarray, np.ndarray]:
+        w = self.last_input
+        # e'' = k_P w' + k_I w: the measured wrench's derivative is left out (it is noise)
+        return self.proportional_gain * w + self.integral_gain * self.state[:, 1], self.integral_gain * w
+
+    def __repr__(self) -> str:
+        return (
+            f"ForcePI(force axes={[a for a, s in zip(AXES, self.selected, strict=True) if s]}, "
+            f"k_P={self.proportional_gain.tolist()}, k_I={self.integral_gain.tolist()})"
+        )
+
+
+class ForceSample(NamedTuple):
+    """What the force part used in one cycle, for diagnostics (world-aligned, at the end effector)."""
+
+    measured: np.ndarray
+    desired: np.ndarray
+    offset: np.ndarray
+    stale: bool
+
+
+class ReferenceShaping:
+    """Admittance or hybrid: the pose reference moved by the filter's offset in the task frame.
+
+    Args:
+        law: the Admittance or the ForcePI.
+        end_effector: the frame id the force acts at and the pose task drives.
+        control_frame: the task frame's id (its rotation at the current q gives R_t).
+    """
+
+    def __init__(self, law: AxisFilter, end_effector: int, control_frame: int) -> None:
+        self.law = law
+        self.end_effector = end_effector
+        self.control_frame = control_frame
+
+    def task_rotation(self, kinematics: Kinematics) -> np.ndarray:
+        return kinematics.placement(self.control_frame).rotation
+
+    def shape(
+        self,
+        kinematics: Kinematics,
+        reference: PoseReference,
+        measured: np.ndarray | None,
+        desired: np.ndarray,
+    ) -> tuple[PoseReference, ForceSample]:
+        """The compliant reference for this cycle; `measured` None (no fresh sensor wrench) holds the filter.
+
+        measured, desired: [f; mu] world-aligned at the end effector's origin.
+        """
+        rotation = self.task_rotation(kinematics)
+        stale = measured is None
+        if stale:
+            self.law.hold()
+        else:
+            self.law.step(_rotate(rotation.T, measured - desired))
+        velocity, acceleration = self.law.rates()
+        e = self.law.offset()
+        offset, velocity = _rotate(rotation, e), _rotate(rotation, velocity)
+        acceleration = _rotate(rotation, acceleration)
+        shaped = PoseReference(
+            reference.position + offset[:3],
+            pin.exp3(offset[3:]) @ reference.rotation,
+            reference.linear_velocity + velocity[:3],
+            reference.angular_velocity + velocity[3:],
+            reference.linear_acceleration + acceleration[:3],
+            reference.angular_acceleration + acceleration[3:],
+        )
+        return shaped, ForceSample(np.zeros(6) if stale else measured, desired, e, stale)
+
+    def reset(self) -> None:
+        self.law.reset()
+
+    def __repr__(self) -> str:
+        return f"ReferenceShaping({self.law!r})"
+
+
+class Impedance:
+    r"""tau = J^T (K x~ + D x~' - f_ref) + g(q), K and D diagonal in the task frame (see the module).
+
+    Args:
+        dynamics: the robot's rigid-body dynamics (g(q) from pinocchio).
+        end_effector: the frame id of the controlled point.
+        control_frame: the task frame's id.
+        stiffness: K_p per axis [N/m, N m/rad], >= 0. damping: K_d per axis [N s/m, N m s/rad], >= 0.
+    """
+
+    def __init__(
+        self,
+        dynamics: RigidBodyDynamics,
+        end_effector: int,
+        control_frame: int,
+        stiffness: object,
+        damping: object,
+    ) -> None:
+        self.dynamics = dynamics
+        self.end_effector = end_effector
+        self.control_frame = control_frame
+        self.stiffness = _six("impedance.stiffness", stiffness)
+        self.damping = _six("impedance.damping", damping)
+
+    def _gain(self, rotation: np.ndarray, diagonal: np.ndarray) -> np.ndarray:
+        gain = np.zeros((6, 6))
+        gain[:3, :3] = rotation @ np.diag(diagonal[:3]) @ rotation.T
+        gain[3:, 3:] = rotation @ np.diag(diagonal[3:]) @ rotation.T
+        return gain
+
+    def error(self, kinematics: Kinematics, reference: PoseReference, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """x~ = [s_d - s_e; log(R_d R_e^T)] and x~' = [v_d; omega_d] - J qd, world-aligned."""
+        placement = kinematics.placement(self.end_effector)
+        pose_error = np.concatenate(
+            (reference.position - placement.translation, pin.log3(reference.rotation @ placement.rotation.T))
+        )
+        twist = np.concatenate((reference.linear_velocity, reference.angular_velocity))
+        return pose_error, twist - kinematics.jacobian(self.end_effector) @ qd
+
+    def torque(
+        self, kinematics: Kinematics, reference: PoseReference, qd: np.ndarray, desired: np.ndarray
+    ) -> np.ndarray:
+        """tau [N m] at the snapshot's q and the measured qd; desired: f_ref world-aligned at the end effector."""
+        rotation = kinematics.placement(self.control_frame).rotation
+        pose_error, rate_error = self.error(kinematics, reference, qd)
+        wrench = self._gain(rotation, self.stiffness) @ pose_error + self._gain(rotation, self.damping) @ rate_error
+        jacobian = kinematics.jacobian(self.end_effector)
+        return jacobian.T @ (wrench - desired) + self.dynamics.gravity(kinematics.q)
+
+    def __repr__(self) -> str:
+        return f"Impedance(K_p={self.stiffness.tolist()}, K_d={self.damping.tolist()})"
