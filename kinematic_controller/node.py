@@ -71,6 +71,9 @@ TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_ref
 #: of their own previous intervals) are a new state stream: a restarted sim, a link back up.
 NEW_STREAM_GAP = 0.5  # [s]
 
+#: The `manipulability` topic's layout: w, the velocity ellipsoid's semi-axes, the force ellipsoid's.
+MANIPULABILITY_LABELS = "yoshikawa,sigma_1,sigma_2,sigma_3,force_1,force_2,force_3"
+
 
 class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
@@ -316,14 +319,17 @@ class KinematicControllerNode(ConfiguredNode):
             )
 
     def publish_manipulability(self) -> None:
-        """[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v at the last state, for monitoring."""
+        """[w, sigma_1, sigma_2, sigma_3, 1/sigma_1, 1/sigma_2, 1/sigma_3] of the end effector's J_v at the
+        last state, for monitoring: Yoshikawa's w, the velocity ellipsoid's semi-axes and the force
+        ellipsoid's along the same axes."""
         if self.start_positions is None or self.robot.nq < 3:  # w of J_v needs 3 <= n joints
             return
         frame = self.robot.frame_id(self.end_effector_frame)
         manipulability = frame_manipulability(self.kinematics, frame)
         self.last_manipulability = manipulability.measure
-        values = np.concatenate(([manipulability.measure], manipulability.ellipsoid.semi_axes))
-        self.manipulability_publisher.publish(float_array(values, "yoshikawa,sigma_1,sigma_2,sigma_3"))
+        ellipsoid = manipulability.ellipsoid
+        values = np.concatenate(([manipulability.measure], ellipsoid.semi_axes, ellipsoid.force_semi_axes))
+        self.manipulability_publisher.publish(float_array(values, MANIPULABILITY_LABELS))
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {

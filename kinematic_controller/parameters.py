@@ -83,7 +83,7 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "manipulability_rate",
         10.0,
-        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity ellipsoid's semi-axes of J_v.",
+        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity and force ellipsoids' semi-axes of J_v.",
         minimum=0.1,
         maximum=1000.0,
         read_only=True,
@@ -181,7 +181,12 @@ SCHEMA = NodeSchema(
     publishes=(
         Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per output_interface."),
         Topic("task_error", COMMANDS, "r(q, t) each cycle; layout.dim[0].label names the components."),
-        Topic("manipulability", COMMANDS, "[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v."),
+        Topic(
+            "manipulability",
+            COMMANDS,
+            "[w, sigma_1, sigma_2, sigma_3, 1/sigma_1, 1/sigma_2, 1/sigma_3] of the end effector's J_v: "
+            "Yoshikawa's w, the velocity ellipsoid's semi-axes, the force ellipsoid's along the same axes.",
+        ),
         Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Law, convergence, refusals, 1 Hz."),
     ),
 )

@@ -130,8 +130,10 @@ def test_manipulability_is_published_for_monitoring(graph):
     kinematics = Kinematics(KR5)
     kinematics.update(controller.kinematics.q)
     expected = frame_manipulability(kinematics, KR5.frame_id("tool0"))
-    assert received[-1].shape == (4,)
-    np.testing.assert_allclose(received[-1][1:], expected.ellipsoid.semi_axes, atol=1e-12)
+    assert received[-1].shape == (7,)
+    np.testing.assert_allclose(received[-1][1:4], expected.ellipsoid.semi_axes, atol=1e-12)
+    sigma = np.linalg.svd(kinematics.jacobian(KR5.frame_id("tool0"))[:3], compute_uv=False)
+    np.testing.assert_allclose(received[-1][4:], 1.0 / sigma, rtol=1e-10)
     assert received[-1][0] == pytest.approx(expected.measure) and received[-1][0] > 0.0
 
 

@@ -182,3 +182,25 @@ def test_measure_refuses_jacobians_it_is_not_defined_for(jacobian, message):
         yoshikawa(jacobian)
     with pytest.raises(JacobianShapeError, match=message):
         velocity_ellipsoid(jacobian)
+
+
+def test_force_ellipsoid_has_the_velocity_axes_and_inverse_semi_axes_of_numpys_svd(kr5):
+    """gamma^T (J J^T) gamma = 1: semi-axes 1 / sigma_i of numpy's SVD along its u_i, each end point on
+    the quadric, and the torque that balances it, tau = J^T gamma, of unit norm."""
+    robot, kinematics = kr5
+    tool = robot.frame_id("tool0")
+    kinematics.update(np.array([0.4, -1.2, -0.6, 0.5, 0.8, 0.3]))
+    jacobian = kinematics.jacobian(tool)[:3]
+    ellipsoid = frame_manipulability(kinematics, tool).ellipsoid
+    u, sigma, _ = np.linalg.svd(jacobian)
+    np.testing.assert_allclose(ellipsoid.force_semi_axes, 1.0 / sigma, rtol=1e-12)
+    for axis, length in zip(ellipsoid.directions.T, ellipsoid.force_semi_axes, strict=True):
+        gamma = length * axis
+        assert gamma @ jacobian @ jacobian.T @ gamma == pytest.approx(1.0, rel=1e-12)
+        assert np.linalg.norm(jacobian.T @ gamma) == pytest.approx(1.0, rel=1e-12)
+    np.testing.assert_allclose(np.abs(ellipsoid.directions.T @ u), np.eye(3), atol=1e-12)
+
+
+def test_force_ellipsoid_is_unbounded_along_a_singular_direction():
+    ellipsoid = velocity_ellipsoid(np.array([[1.0, 0.0], [0.0, 0.0]]))
+    assert ellipsoid.force_semi_axes[0] == 1.0 and ellipsoid.force_semi_axes[1] == np.inf

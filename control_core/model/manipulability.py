@@ -11,8 +11,13 @@ Yoshikawa's measure (1985)
 
     w = sqrt( det( J J^T ) ) = sigma_1 sigma_2 ... sigma_m,
 
-zero exactly at a kinematic singularity (rank J < m). The force ellipsoid
-gamma^T (J J^T) gamma = 1 has the same axes with lengths 1 / sigma_i.
+zero exactly at a kinematic singularity (rank J < m). The force manipulability ellipsoid,
+the wrenches gamma that unit joint torques tau^T tau = 1 balance (tau = J^T gamma), is
+
+    gamma^T ( J J^T ) gamma = 1,
+
+with the same principal axes u_i and the inverse semi-axes 1 / sigma_i (infinite where
+sigma_i = 0: along a singular direction the structure holds any force with no torque).
 
 By default the frame helpers use the linear part J_v (3 x n) of the geometric Jacobian,
 whose ellipsoid is in [m/s per rad/s]; the angular part's is in [rad/s per rad/s], and
@@ -73,6 +78,13 @@ class VelocityEllipsoid(NamedTuple):
     def volume_measure(self) -> float:
         """prod sigma_i, Yoshikawa's w (the ellipsoid's volume over the unit ball's)."""
         return float(np.prod(self.semi_axes))
+
+    @property
+    def force_semi_axes(self) -> np.ndarray:
+        """The force ellipsoid's gamma^T (J J^T) gamma = 1: 1 / sigma_i along the same u_i
+        [wrench per joint torque, N per N m for J_v], ascending; inf where sigma_i = 0."""
+        with np.errstate(divide="ignore"):
+            return 1.0 / self.semi_axes
 
     @property
     def condition_number(self) -> float:
