@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.logging import LoggingSeverity
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -37,12 +37,15 @@ from control_core.control.assembly import build_controller, task_settings
 from control_core.control.control_law import KinematicControlLaw
 from control_core.control.controller_step import ControllerStep, CycleResult
 from control_core.control.failure_detection import RecoveringLaw
+from control_core.control.force_control import ForceSample, Impedance, ReferenceShaping
+from control_core.control.force_step import ForceControlledStep, FrameWrench, build_force_part
 from control_core.control.supervision import Supervisor
 from control_core.model.manipulability import frame_manipulability
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
 from control_core.references.reference_buffer import ReferenceBuffer
 from control_core.time import seconds
+from kinematic_controller.force_parameters import FORCE_PARAMETERS
 from kinematic_controller.parameters import PARAMETERS, SCHEMA, task_parameters
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import (
@@ -64,12 +67,25 @@ from ros_adapters.node_support import (
     load_robot,
     run_node,
 )
+from ros_adapters.wrench import wrench_vector
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
+WRENCH, WRENCH_REFERENCE = "wrench", "wrench_reference"
+#: The values the force part is built from: it is rebuilt (its state restarted) only when one changes.
+FORCE_KEYS = tuple(spec.name for spec in FORCE_PARAMETERS) + (
+    "end_effector_frame",
+    "output_interface",
+    "command_period",
+    "task",
+    "tasks",
+)
 
 #: In wall time, joint_states that resume after this long a silence (and after more than five
 #: of their own previous intervals) are a new state stream: a restarted sim, a link back up.
 NEW_STREAM_GAP = 0.5  # [s]
+
+#: A measured force above this [N] is reported as contact in /diagnostics.
+CONTACT_FORCE = 0.5
 
 #: The `manipulability` topic's layout: w, the velocity ellipsoid's semi-axes, the force ellipsoid's.
 MANIPULABILITY_LABELS = "yoshikawa,sigma_1,sigma_2,sigma_3,force_1,force_2,force_3"
@@ -79,6 +95,8 @@ class KinematicControllerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         self.controller: ControllerStep | None = None
         self.start_positions: np.ndarray | None = None
+        self.force_part: ReferenceShaping | Impedance | None = None
+        self.force_key: tuple | None = None
         super().__init__("kinematic_controller", PARAMETERS, **kwargs)
         self.exact_sync = bool(self.get_parameter("use_sim_time").value)
         self.output_interface = self.parameter_values["output_interface"]
@@ -106,6 +124,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.create_subscription(JointTrajectory, "joint_reference", self.on_joint_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
         self.manipulability_publisher = self.create_publisher(Float64MultiArray, "manipulability", 10)
+        self._create_force_inputs()
         self.create_timer(
             1.0 / self.parameter_values["manipulability_rate"], self.publish_manipulability, clock=rclpy.clock.Clock()
         )
@@ -126,9 +145,12 @@ class KinematicControllerNode(ConfiguredNode):
         except ValueError as error:
             raise ValueError(f"end_effector_frame: {error}") from error
         controller = build_controller(robot, values, self.start_positions, self.controller)
+        force_key = tuple(str(values[name]) for name in FORCE_KEYS)
+        force_part = self.force_part if force_key == self.force_key else build_force_part(robot, values)
         # Accepted: nothing below can fail.
         self.robot, self.base_frame = robot, robot.base_frame
         self.stack_settings, self.end_effector_frame, self.controller = stack, end_effector_frame, controller
+        self.force_part, self.force_key = force_part, force_key
 
     # What the node reports of its step (read by monitors and tests) -----------------------
     @property
@@ -185,6 +207,7 @@ class KinematicControllerNode(ConfiguredNode):
         self.start_positions = None
         self.controller = build_controller(self.robot, self.parameter_values, None)  # a fresh output
         self.last_cycle = None
+        self._restart_force()
         self.phase = "waiting"
 
     def _take_samples(self, source: str, samples: list[tuple[int, object]]) -> None:
@@ -264,7 +287,7 @@ class KinematicControllerNode(ConfiguredNode):
             if self.controller is None:  # a task takes its offset from this first state (start_positions)
                 self.controller = build_controller(self.robot, self.parameter_values, q)
                 self.get_logger().info(f"{self.controller!r}")
-            result = self.controller.compute(self.kinematics, reference, seconds(stamp), qd)
+            result = self._compute_cycle(reference, stamp, qd)
         except Exception:  # not the input's fault: a bug; stop the robot for this cycle
             self.internal_errors.record("the control cycle")
             self._answered(stamp, self._stop_command(q, qd))
@@ -346,6 +369,7 @@ class KinematicControllerNode(ConfiguredNode):
             "internal_errors": self.internal_errors.count,
             "last_internal_error": self.internal_errors.last,
         }
+        self._report_force_inputs(values)
         if self.internal_errors.failing:
             return ERROR, f"internal error in the last cycle, robot sent a stop: {self.internal_errors.last}", values
         if self.last_cycle is None:
@@ -372,11 +396,105 @@ class KinematicControllerNode(ConfiguredNode):
             values["sigma_min"], values["damping_used"] = f"{singular.sigma_min:.6g}", f"{singular.damping:.6g}"
             if singular.sigma_min < self.parameter_values["damping_threshold"]:
                 warnings.append(f"near a singularity: sigma_min {singular.sigma_min:.3g}, damping raised")
+        self._report_force(values, warnings)
         if warnings:
             return WARN, "; ".join(warnings), values
         if largest < self.parameter_values["convergence_tolerance"]:
             return OK, "converged", values
         return OK, "tracking", values
+
+    # Force control (notes 001): the sensor, the reference, the cycle, the report ---------------
+    def _create_force_inputs(self) -> None:
+        self.measured_wrench: tuple[int, FrameWrench] | None = None  # (stamp [ns], the sensor's wrench)
+        self.desired_wrench: FrameWrench | None = None
+        self.force_step: ForceControlledStep | None = None
+        self.force_sample: ForceSample | None = None
+        self.create_subscription(WrenchStamped, WRENCH, self.on_wrench, 10)
+        self.create_subscription(WrenchStamped, WRENCH_REFERENCE, self.on_wrench_reference, 10)
+
+    def _frame_wrench(self, message: WrenchStamped, default_frame: str | None) -> FrameWrench:
+        name = message.header.frame_id or default_frame
+        if not name:
+            raise MessageRejected("it has no header.frame_id: the sensor's frame must be named")
+        try:
+            frame_id = self.robot.frame_id(name)
+        except ValueError as error:
+            raise MessageRejected(f"frame_id: {error}") from error
+        return FrameWrench(frame_id, wrench_vector(message, self.parameter_values["max_wrench"]))
+
+    def on_wrench(self, message: WrenchStamped) -> None:
+        """The sensor: the wrench on the tool by the environment, in header.frame_id at its origin."""
+        try:
+            wrench = self._frame_wrench(message, None)
+        except MessageRejected as error:
+            self.refuse_input(WRENCH, str(error))
+            return
+        self.measured_wrench = (time_ns(message.header.stamp), wrench)
+
+    def on_wrench_reference(self, message: WrenchStamped) -> None:
+        """f_ref, held until the next: components in header.frame_id's axes (empty: the base frame)."""
+        try:
+            self.desired_wrench = self._frame_wrench(message, self.base_frame)
+        except MessageRejected as error:
+            self.refuse_input(WRENCH_REFERENCE, str(error))
+
+    def _fresh_wrench(self, stamp: int) -> FrameWrench | None:
+        """The newest sensor wrench, or None when there is none or it is older than wrench_timeout."""
+        if self.measured_wrench is None:
+            return None
+        measured_at, wrench = self.measured_wrench
+        return wrench if seconds(stamp - measured_at) <= self.parameter_values["wrench_timeout"] else None
+
+    def _compute_cycle(self, reference: PoseReference, stamp: int, qd: np.ndarray | None) -> CycleResult:
+        """The step's cycle, through the force part when force_control is on."""
+        if self.force_part is None:
+            self.force_sample = None
+            return self.controller.compute(self.kinematics, reference, seconds(stamp), qd)
+        if (
+            self.force_step is None
+            or self.force_step.step is not self.controller
+            or (self.force_part not in (self.force_step.shaping, self.force_step.impedance))
+        ):
+            shaping = self.force_part if isinstance(self.force_part, ReferenceShaping) else None
+            impedance = self.force_part if isinstance(self.force_part, Impedance) else None
+            end_effector = self.robot.frame_id(self.end_effector_frame)
+            self.force_step = ForceControlledStep(self.controller, end_effector, shaping, impedance)
+        measured = self._fresh_wrench(stamp)
+        result = self.force_step.compute(self.kinematics, reference, seconds(stamp), qd, measured, self.desired_wrench)
+        self.force_sample = self.force_step.last_sample
+        return result
+
+    def _restart_force(self) -> None:
+        """A new state stream: the force filters start from rest, the old sensor wrench is gone."""
+        if isinstance(self.force_part, ReferenceShaping):
+            self.force_part.reset()
+        self.measured_wrench = None
+        self.force_sample = None
+
+    def _report_force_inputs(self, values: dict[str, Any]) -> None:
+        """The force mode and the refused wrenches, in every report."""
+        values["force_control"] = self.parameter_values["force_control"]
+        values["rejected_wrenches"] = self.rejected.get(WRENCH, 0)
+        values["rejected_wrench_references"] = self.rejected.get(WRENCH_REFERENCE, 0)
+
+    def _report_force(self, values: dict[str, Any], warnings: list[str]) -> None:
+        """The force part's last cycle: wrenches (world axes, at the end effector), offset, contact."""
+        mode = self.parameter_values["force_control"]
+        if mode == "none" or self.force_sample is None:
+            return
+        sample = self.force_sample
+        values["measured_wrench"] = np.array2string(sample.measured, precision=4)
+        values["desired_wrench"] = np.array2string(sample.desired, precision=4)
+        values["force_offset"] = np.array2string(sample.offset, precision=6)
+        values["contact"] = (
+            "no sensor wrench"
+            if sample.stale
+            else ("in contact" if np.linalg.norm(sample.measured[:3]) > CONTACT_FORCE else "free")
+        )
+        if sample.stale and mode != "impedance":
+            warnings.append(
+                f"wrench stale or missing (wrench_timeout {self.parameter_values['wrench_timeout']:g} s): {mode} held"
+            )
 
 
 def main(args: list[str] | None = None) -> int:

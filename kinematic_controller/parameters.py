@@ -8,10 +8,11 @@ from rclpy.parameter import Parameter
 
 from control_core.control.configuration import CONTROL_FUNCTIONS, TASK_TYPES, TASKS
 from control_core.control.control_law import DEFAULT_DAMPING
+from kinematic_controller.force_parameters import FORCE_PARAMETERS
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
 from ros_adapters.schema import NodeSchema, Topic
 
-PARAMETERS = ROBOT_PARAMETERS + (
+KINEMATIC_PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
     ParameterSpec("task", "pose", "The task function r(q, t), when `tasks` is empty.", choices=TASKS),
     ParameterSpec(
@@ -126,6 +127,7 @@ PARAMETERS = ROBOT_PARAMETERS + (
         empty_type=Parameter.Type.STRING_ARRAY,
     ),
 )
+PARAMETERS = KINEMATIC_PARAMETERS + FORCE_PARAMETERS
 
 
 def task_parameters(name: str, values: dict[str, Any]) -> list[ParameterSpec]:
@@ -164,6 +166,7 @@ def task_parameters(name: str, values: dict[str, Any]) -> list[ParameterSpec]:
 
 DEFAULTS = {spec.name: spec.default for spec in PARAMETERS}
 COMMANDS = "std_msgs/msg/Float64MultiArray"
+WRENCH = "geometry_msgs/msg/WrenchStamped"
 
 SCHEMA = NodeSchema(
     executable="kinematic_controller",
@@ -177,6 +180,8 @@ SCHEMA = NodeSchema(
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "Pose, twist, acceleration samples."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target, zero feedforward."),
         Topic("joint_reference", "trajectory_msgs/msg/JointTrajectory", "q_d(t) and derivatives, for task joint."),
+        Topic("wrench", WRENCH, "The wrist sensor: on the tool by the environment, in header.frame_id at its origin."),
+        Topic("wrench_reference", WRENCH, "f_ref for force_control, in header.frame_id's axes, at the end effector."),
     ),
     publishes=(
         Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per output_interface."),

@@ -126,6 +126,7 @@ class AxisFilter(ABC):
         self.last_input = np.where(self.selected, w, 0.0)
         self.state = np.einsum("aij,aj->ai", self._ad, self.state) + self._bd * self.last_input[:, None]
         self.held = False
+        self.steps += 1
 
     def hold(self) -> None:
         """The stale-input stop: the offset held, its rate zero (the integral of the PI kept)."""
@@ -137,6 +138,7 @@ class AxisFilter(ABC):
         self.state = np.zeros((6, 2))
         self.last_input = np.zeros(6)
         self.held = False
+        self.steps = 0  # taken with a fresh wrench since the last reset
 
     def offset(self) -> np.ndarray:
         """e per axis, in the task frame."""

@@ -14,13 +14,22 @@ only rotated into the world's axes. A measured wrench of None
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from control_core.control.controller_step import ControllerStep, CycleResult
-from control_core.control.force_control import ForceSample, Impedance, ReferenceShaping, wrench_at_point
-from control_core.model.robot_model import Kinematics
+from control_core.control.force_control import (
+    Admittance,
+    AxisFilter,
+    ForcePI,
+    ForceSample,
+    Impedance,
+    ReferenceShaping,
+    wrench_at_point,
+)
+from control_core.model.dynamics import RigidBodyDynamics
+from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 
 
@@ -102,3 +111,49 @@ class ForceControlledStep:
     def __repr__(self) -> str:
         part = self.shaping if self.shaping is not None else self.impedance
         return f"ForceControlledStep({self.step!r}, {part!r})"
+
+
+def build_force_part(robot: RobotModel, values: dict[str, Any]) -> ReferenceShaping | Impedance | None:
+    """The force part `force_control` names, from the controller's parameter values; ValueError with a reason.
+
+    The filters step once per control cycle, dt = command_period.
+    """
+    mode = values["force_control"]
+    if mode == "none":
+        return None
+    if values["tasks"] or values["task"] == "joint":
+        raise ValueError(
+            f"force_control {mode} acts on the end effector's pose reference: it needs a pose task, "
+            "not the joint task nor a task stack"
+        )
+    interface = values["output_interface"]
+    if (mode == "impedance") != (interface == "effort"):
+        needs = "effort" if mode == "impedance" else "velocity or position"
+        raise ValueError(f"force_control {mode} needs output_interface {needs}, not {interface}")
+    end_effector = robot.frame_id(values["end_effector_frame"] or robot.default_end_effector)
+    try:
+        control_frame = robot.frame_id(values["control.frame.id"] or robot.base_frame)
+    except ValueError as error:
+        raise ValueError(f"control.frame.id: {error}") from error
+    dt = values["command_period"]
+    if mode == "impedance":
+        return Impedance(
+            RigidBodyDynamics(robot),
+            end_effector,
+            control_frame,
+            values["impedance.stiffness"],
+            values["impedance.damping"],
+        )
+    if mode == "admittance":
+        law: AxisFilter = Admittance(
+            values["admittance.mass"],
+            values["admittance.damping_ratio"],
+            values["admittance.stiffness"],
+            values["admittance.selected_axes"],
+            dt,
+        )
+    else:
+        law = ForcePI(
+            values["hybrid.proportional_gain"], values["hybrid.integral_gain"], values["hybrid.selected_axes"], dt
+        )
+    return ReferenceShaping(law, end_effector, control_frame)

@@ -1,0 +1,31 @@
+"""geometry_msgs/WrenchStamped <-> [f; mu] (6,) [N, N m], for the force sensor and force references."""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+
+from ros_adapters.messages import MessageRejected, time_msg
+
+
+def wrench_vector(message: WrenchStamped, limit: float) -> np.ndarray:
+    """[f_x, f_y, f_z, mu_x, mu_y, mu_z]; MessageRejected when a component is NaN, inf or beyond `limit`."""
+    force, torque = message.wrench.force, message.wrench.torque
+    vector = np.array([force.x, force.y, force.z, torque.x, torque.y, torque.z])
+    if not np.all(np.isfinite(vector)):
+        raise MessageRejected(f"the wrench has non-finite components {vector.tolist()}")
+    largest = float(np.max(np.abs(vector)))
+    if largest > limit:
+        raise MessageRejected(f"a wrench component of {largest:.6g} is beyond max_wrench {limit:g}")
+    return vector
+
+
+def wrench_stamped(vector: np.ndarray, frame_id: str, stamp_ns: int) -> WrenchStamped:
+    """The message of a [f; mu] vector in frame_id at stamp_ns."""
+    message = WrenchStamped()
+    message.header.frame_id = frame_id
+    message.header.stamp = time_msg(stamp_ns)
+    wrench = message.wrench
+    wrench.force.x, wrench.force.y, wrench.force.z = (float(v) for v in vector[:3])
+    wrench.torque.x, wrench.torque.y, wrench.torque.z = (float(v) for v in vector[3:])
+    return message

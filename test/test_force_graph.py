@@ -1,0 +1,154 @@
+"""Force control through the graph (robot_sim in lockstep, kinematic_controller, a test publisher of
+wrench messages standing in for the wrist sensor until the sim has one)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from sensor_msgs.msg import JointState
+from test_force_control import PRESS_START, second_order_step
+
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from kinematic_controller.node import KinematicControllerNode
+from robot_sim.node import RobotSimNode
+from ros_adapters.messages import pose_stamped, time_ns
+from ros_adapters.wrench import wrench_stamped
+
+KR5 = RobotModel.shipped("kuka_kr5")
+TOOL = KR5.frame_id("tool0")
+MASS, RATIO, STIFFNESS, PUSH = 10.0, 0.5, 400.0, 20.0
+X_ONLY = [True, False, False, False, False, False]
+
+
+class Sensor:
+    """Answers each joint_states with a wrench of its stamp: PUSH along base x, in the tool's axes at its origin."""
+
+    def __init__(self, graph, kinematics: Kinematics) -> None:
+        self.node = graph.node("sensor")
+        self.publisher = self.node.create_publisher(WrenchStamped, "wrench", 10)
+        self.kinematics = kinematics
+        self.on = True
+        self.positions: list[tuple[float, float]] = []  # (t, tool x)
+        self.node.create_subscription(JointState, "joint_states", self.on_state, 10)
+
+    def on_state(self, message: JointState) -> None:
+        stamp = time_ns(message.header.stamp)
+        self.kinematics.update(np.array(message.position))
+        placement = self.kinematics.placement(TOOL)
+        self.positions.append((stamp * 1e-9, float(placement.translation[0])))
+        if self.on:
+            force = placement.rotation.T @ [PUSH, 0.0, 0.0]
+            self.publisher.publish(wrench_stamped(np.concatenate((force, np.zeros(3))), "tool0", stamp))
+
+
+def start(graph, **controller):
+    kinematics = Kinematics(KR5)
+    kinematics.update(PRESS_START)
+    placement = kinematics.placement(TOOL)
+    sensor = Sensor(graph, Kinematics(KR5))
+    node = graph.add(
+        KinematicControllerNode,
+        use_sim_time=True,
+        end_effector_frame="tool0",
+        gain=20.0,
+        force_control="admittance",
+        **{
+            "admittance.selected_axes": X_ONLY,
+            "admittance.mass": [MASS] * 6,
+            "admittance.damping_ratio": [RATIO] * 6,
+            "admittance.stiffness": [STIFFNESS] * 6,
+        },
+        **controller,
+    )
+    target = graph.node("target").create_publisher(PoseStamped, "target_pose", 10)
+    graph.spin_until(lambda: target.get_subscription_count() > 0, 10, "the controller's target_pose subscription")
+    reference = PoseReference(placement.translation.copy(), placement.rotation.copy())
+    target.publish(pose_stamped(reference, 0, "base_link"))
+    graph.spin_until(lambda: node.source == "target_pose", 10, "the target pose")
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    return node, sim, sensor, float(placement.translation[0])
+
+
+def test_an_admittance_pushed_by_a_20_n_wrench_moves_the_tool_as_the_closed_form_predicts(graph):
+    """M = 10 kg, zeta = 0.5, K = 400 N/m along base x, 20 N: the filter's offset is the closed-form
+    e(t) at its step count (1e-9 relative), the tool's displacement follows it within 5 % of the peak
+    (measured: 2.0e-4 m of a 5.8 cm peak), and when the wrench stops the admittance holds."""
+    node, sim, sensor, x0 = start(graph)
+    graph.spin_until(lambda: sim.sim.steps >= 300, 60, "300 lockstep steps")
+    law = node.force_part.law
+    steps = law.steps
+    assert 290 <= steps <= 300, f"the filter stepped {steps} times in 300 cycles"
+    e = second_order_step(MASS, 2 * RATIO * np.sqrt(MASS * STIFFNESS), STIFFNESS, PUSH, np.arange(1, steps + 1) * 0.01)
+    assert law.offset()[0] == pytest.approx(e[-1], rel=1e-9)  # the wrench went through the tool's axes
+    assert np.all(law.offset()[1:] == 0.0)
+    # the filter's first step came at cycle k0 = cycles - steps; the tool is at e one cycle later
+    first = node.cycles - steps
+    times = np.array([t for t, _ in sensor.positions])
+    displacement = np.array([x for _, x in sensor.positions]) - x0
+    k = np.arange(first + 1, first + 1 + steps)
+    k = k[k < len(times)]
+    deviation = np.abs(displacement[k] - e[: len(k)]).max()
+    peak = e.max()
+    assert deviation <= 0.05 * peak, (
+        f"the tool's x deviates from the closed form by {deviation:.3g} m, peak {peak:.3g} m"
+    )
+    assert times[k[0]] == pytest.approx((first + 1) * 0.01)
+
+    _, message, values = node.report()
+    assert values["force_control"] == "admittance" and values["contact"] == "in contact"
+    measured = np.array(values["measured_wrench"].strip("[]").split(), dtype=float)
+    np.testing.assert_allclose(measured[:3], [PUSH, 0.0, 0.0], atol=1e-3)
+
+    sensor.on = False
+    held_from = sim.sim.steps
+    graph.spin_until(lambda: sim.sim.steps >= held_from + 20, 30, "20 more steps without the sensor")
+    held = law.offset()[0]
+    graph.spin_until(lambda: sim.sim.steps >= held_from + 40, 30, "20 more")
+    assert law.offset()[0] == held
+    _, message, _ = node.report()
+    assert "wrench stale or missing" in message, message
+
+
+@pytest.mark.parametrize(
+    ("topic", "frame", "vector", "reason"),
+    [
+        ("wrench", "tool0", [float("nan"), 0, 0, 0, 0, 0], "non-finite"),
+        ("wrench", "tool0", [0, 0, 1e6, 0, 0, 0], "beyond max_wrench"),
+        ("wrench", "", [1, 0, 0, 0, 0, 0], "no header.frame_id"),
+        ("wrench_reference", "moon", [0, 0, 10, 0, 0, 0], "has no frame 'moon'"),
+        ("wrench_reference", "base_link", [0, 0, float("inf"), 0, 0, 0], "non-finite"),
+    ],
+    ids=["nan", "huge", "no_frame", "unknown_frame", "inf_reference"],
+)
+def test_bad_wrenches_are_refused_with_a_reason_and_counted(graph, topic, frame, vector, reason):
+    node = graph.add(KinematicControllerNode, force_control="admittance")
+    publisher = graph.node("bad").create_publisher(WrenchStamped, topic, 10)
+    graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10, f"the controller's {topic} subscription")
+    publisher.publish(wrench_stamped(np.array(vector, dtype=float), frame, 0))
+    graph.spin_until(lambda: node.rejected.get(topic, 0) == 1, 10, f"the {topic} refusal")
+    assert reason in node.last_rejection and node.measured_wrench is None and node.desired_wrench is None
+    values = node.report()[2]
+    assert values["rejected_wrenches" if topic == "wrench" else "rejected_wrench_references"] == 1
+
+
+@pytest.mark.parametrize(
+    ("values", "reason"),
+    [
+        ({"force_control": "impedance"}, "needs output_interface effort"),
+        ({"force_control": "admittance", "task": "joint"}, "needs a pose task"),
+        ({"force_control": "hybrid", "control.frame.id": "moon"}, "control.frame.id"),
+        ({"force_control": "admittance", "admittance.mass": [1.0] * 5}, "admittance.mass"),
+    ],
+    ids=["impedance_on_velocity", "joint_task", "unknown_task_frame", "five_masses"],
+)
+def test_force_parameters_that_cannot_work_are_refused_whole(graph, values, reason):
+    with pytest.raises(ValueError, match=reason):
+        KinematicControllerNode(context=graph.context, parameter_overrides=_parameters(values))
+
+
+def _parameters(values):
+    from graph import parameters
+
+    return parameters(**values)
