@@ -7,13 +7,24 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
-from test_force_control import PRESS_START, second_order_step
+from test_force_control import (
+    ON,
+    PRESS_START,
+    kinematic_step,
+    plane_force,
+    run_on_the_velocity_interface,
+    second_order_step,
+    start_pose,
+)
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from control_core.control.force_control import ForcePI, ReferenceShaping
+from control_core.control.force_step import ForceControlledStep, FrameWrench
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
-from ros_adapters.messages import pose_stamped, time_ns
+from ros_adapters.messages import pose_stamped, reference_message, time_ns
 from ros_adapters.wrench import wrench_stamped
 
 KR5 = RobotModel.shipped("kuka_kr5")
@@ -74,7 +85,7 @@ def start(graph, **controller):
 def test_an_admittance_pushed_by_a_20_n_wrench_moves_the_tool_as_the_closed_form_predicts(graph):
     """M = 10 kg, zeta = 0.5, K = 400 N/m along base x, 20 N: the filter's offset is the closed-form
     e(t) at its step count (1e-9 relative), the tool's displacement follows it within 5 % of the peak
-    (measured: 2.0e-4 m of a 5.8 cm peak), and when the wrench stops the admittance holds."""
+    (measured: 1.5 mm of a 5.8 cm peak, 2.6 %), and when the wrench stops the admittance holds."""
     node, sim, sensor, x0 = start(graph)
     graph.spin_until(lambda: sim.sim.steps >= 300, 60, "300 lockstep steps")
     law = node.force_part.law
@@ -152,3 +163,80 @@ def _parameters(values):
     from graph import parameters
 
     return parameters(**values)
+
+
+def sliding_reference(start: PoseReference):
+    """The start pose; from 1.5 s it slides along x at 5 cm/s for 2 s (0.1 m)."""
+
+    def reference(t: float) -> PoseReference:
+        moving = 1.5 <= t < 3.5
+        x = 0.05 * float(np.clip(t - 1.5, 0.0, 2.0))
+        return PoseReference(start.position + [x, 0.0, 0.0], start.rotation, np.array([0.05 * moving, 0.0, 0.0]))
+
+    return reference
+
+
+class PlaneSensor:
+    """A spring plane under the tool closing the loop through the graph: for each joint_states, the
+    wrench f = k max(0, depth) along +z (in the tool's axes) and the reference sample, both of its stamp."""
+
+    def __init__(self, graph, height: float, reference) -> None:
+        self.node = graph.node("plane")
+        self.wrench = self.node.create_publisher(WrenchStamped, "wrench", 10)
+        self.reference_publisher = self.node.create_publisher(MultiDOFJointTrajectory, "reference", 10)
+        self.kinematics, self.height, self.reference = Kinematics(KR5), height, reference
+        self.history: list[tuple[float, float, float, float, float]] = []  # t, tool x, y, z, f_z
+        self.node.create_subscription(JointState, "joint_states", self.on_state, 10)
+
+    def on_state(self, message: JointState) -> None:
+        stamp = time_ns(message.header.stamp)
+        self.kinematics.update(np.array(message.position))
+        placement = self.kinematics.placement(TOOL)
+        force = plane_force(placement.translation, self.height)
+        self.history.append((stamp * 1e-9, *placement.translation, force[2]))
+        self.wrench.publish(wrench_stamped(np.concatenate((placement.rotation.T @ force, np.zeros(3))), "tool0", stamp))
+        self.reference_publisher.publish(reference_message(self.reference(stamp * 1e-9), stamp, "base_link", "tool0"))
+
+
+def test_hybrid_press_and_slide_through_the_graph_equals_the_core_loop(graph):
+    """The core test's press and slide (test_force_control.py: PI k_P 2e-3, k_I 1e-2 on z, f_ref 10 N,
+    a plane of 1e4 N/m 1 cm under the tool) with robot_sim and kinematic_controller in lockstep: the
+    same tool positions and forces as the core loop's, cycle for cycle, and the press holds 10 N
+    within 0.1 N while sliding with a path error under 1 mm."""
+    _, start_reference = start_pose()
+    height = start_reference.position[2] - 0.01
+    reference = sliding_reference(start_reference)
+    cycles = 400
+    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, 0.01)
+    step = ForceControlledStep(kinematic_step(), TOOL, shaping=ReferenceShaping(loop, TOOL, KR5.frame_id("base_link")))
+    desired = FrameWrench(KR5.frame_id("base_link"), np.array([0, 0, 10.0, 0, 0, 0]))
+    core = run_on_the_velocity_interface(step, reference, height, desired, cycles)
+
+    sensor = PlaneSensor(graph, height, reference)
+    node = graph.add(
+        KinematicControllerNode,
+        use_sim_time=True,
+        end_effector_frame="tool0",
+        gain=20.0,
+        force_control="hybrid",
+        **{
+            "hybrid.selected_axes": ON,
+            "hybrid.proportional_gain": [2e-3] * 6,
+            "hybrid.integral_gain": [1e-2] * 6,
+        },
+    )
+    force_reference = graph.node("force_reference").create_publisher(WrenchStamped, "wrench_reference", 10)
+    graph.spin_until(lambda: force_reference.get_subscription_count() > 0, 10, "the wrench_reference subscription")
+    force_reference.publish(wrench_stamped(np.array([0, 0, 10.0, 0, 0, 0]), "base_link", 0))
+    graph.spin_until(lambda: node.desired_wrench is not None, 10, "the wrench reference")
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    graph.spin_until(lambda: len(sensor.history) >= cycles, 60, f"{cycles} lockstep states")
+    through_graph = np.array(sensor.history[:cycles])
+    np.testing.assert_allclose(through_graph[:, :4], core[:, :4], atol=1e-12)
+    np.testing.assert_allclose(through_graph[:, 4], core[:, 4], atol=1e-8)
+    time, x, force = through_graph[:, 0], through_graph[:, 1], through_graph[:, 4]
+    sliding = (time > 1.7) & (time < 3.5)
+    path_error = np.abs(x - np.array([reference(t).position[0] for t in time]))[sliding]
+    assert np.abs(force[sliding] - 10.0).max() < 0.1 and path_error.max() < 1e-3
+    _, _, values = node.report()
+    assert values["contact"] == "in contact" and sim.sim.steps >= cycles - 1
