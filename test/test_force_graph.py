@@ -3,8 +3,11 @@ wrench messages standing in for the wrist sensor until the sim has one)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from test_force_control import (
@@ -28,6 +31,7 @@ from ros_adapters.messages import pose_stamped, reference_message, time_ns
 from ros_adapters.wrench import wrench_stamped
 
 KR5 = RobotModel.shipped("kuka_kr5")
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "kinematic_controller_press.yaml"
 TOOL = KR5.frame_id("tool0")
 MASS, RATIO, STIFFNESS, PUSH = 10.0, 0.5, 400.0, 20.0
 X_ONLY = [True, False, False, False, False, False]
@@ -240,3 +244,40 @@ def test_hybrid_press_and_slide_through_the_graph_equals_the_core_loop(graph):
     assert np.abs(force[sliding] - 10.0).max() < 0.1 and path_error.max() < 1e-3
     _, _, values = node.report()
     assert values["contact"] == "in contact" and sim.sim.steps >= cycles - 1
+
+
+def test_the_shipped_press_configuration_builds_a_hybrid_controller_on_z(graph):
+    values = yaml.safe_load(CONFIG.read_text())["kinematic_controller"]["ros__parameters"]
+    node = graph.add(KinematicControllerNode, **values)
+    assert isinstance(node.force_part.law, ForcePI)
+    assert node.force_part.law.selected.tolist() == ON
+
+
+def test_impedance_on_the_effort_interface_rests_where_the_spring_balances_f_ref(graph):
+    """Free space, the KR5's dynamics in robot_sim: tau = J^T (K x~ + D x~' - f_ref) + g(q) rests at
+    K x~ = f_ref, so f_ref = 20 N along base x with K_x = 1000 N/m puts the tool 2 cm behind x_d along x.
+    Measured at 4 s: -19.1 mm along x, 0.18 mm along z: the joints' Coulomb friction (up to 1.5 N m,
+    smoothed) holds the last millimetre, as a real arm's does without force feedback."""
+    kinematics = Kinematics(KR5)
+    kinematics.update(PRESS_START)
+    placement = kinematics.placement(TOOL)
+    node = graph.add(
+        KinematicControllerNode,
+        use_sim_time=True,
+        end_effector_frame="tool0",
+        output_interface="effort",
+        force_control="impedance",
+        **{"impedance.stiffness": [1000.0, 1000.0, 1000.0, 5.0, 5.0, 5.0]},
+    )
+    helper = graph.node("impedance_inputs")
+    target = helper.create_publisher(PoseStamped, "target_pose", 10)
+    force_reference = helper.create_publisher(WrenchStamped, "wrench_reference", 10)
+    graph.spin_until(lambda: force_reference.get_subscription_count() > 0, 10, "the controller's subscriptions")
+    target.publish(pose_stamped(PoseReference(placement.translation.copy(), placement.rotation.copy()), 0, "base_link"))
+    force_reference.publish(wrench_stamped(np.array([20.0, 0, 0, 0, 0, 0]), "base_link", 0))
+    graph.spin_until(lambda: node.source == "target_pose" and node.desired_wrench is not None, 10, "the inputs")
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    graph.spin_until(lambda: sim.sim.steps >= 400, 60, "400 lockstep steps")
+    start = placement.translation.copy()
+    kinematics.update(sim.sim.q)
+    np.testing.assert_allclose(kinematics.placement(TOOL).translation - start, [-0.02, 0.0, 0.0], atol=1.5e-3)
