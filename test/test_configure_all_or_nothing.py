@@ -43,6 +43,17 @@ CONTROLLER_CASES: dict[str, tuple[dict[str, Any], dict[str, Any], dict[str, Any]
     "read-only output": ({}, {"gain": 5.0}, {"output_interface": "position"}),
     "effort gains": ({"output_interface": "effort"}, {"effort_kp": 100.0}, {"effort_kd": -1.0}),
     "position output": ({"output_interface": "position"}, {"gain": 4.0}, {"end_effector_frame": "gripper"}),
+    "force control": ({}, {"force_control": "admittance"}, {"admittance.mass": [0.0] * 6}),
+    "hybrid gains": (
+        {"force_control": "hybrid"},
+        {"hybrid.proportional_gain": [1e-3] * 6},
+        {"hybrid.integral_gain": [-1.0] * 6},
+    ),
+    "impedance frame": (
+        {"output_interface": "effort", "force_control": "impedance"},
+        {"impedance.stiffness": [100.0] * 6},
+        {"control.frame.id": "moon"},
+    ),
 }
 
 
