@@ -98,11 +98,6 @@ def wrench_at_point(placement: pin.SE3, wrench: np.ndarray, point: np.ndarray) -
     return pin.SE3(np.eye(3), np.asarray(point, dtype=float)).actInv(in_world).vector
 
 
-def _rotate(rotation: np.ndarray, six: np.ndarray) -> np.ndarray:
-    """Both 3-blocks of a 6-vector rotated by R."""
-    return np.concatenate((rotation @ six[:3], rotation @ six[3:]))
-
-
 class AxisFilter(ABC):
     r"""Six independent linear systems x_i' = A_i x_i + B_i w_i (x_i = [e_i, z_i]), stepped exactly under ZOH.
 
@@ -118,13 +113,18 @@ class AxisFilter(ABC):
         augmented = np.zeros((6, 3, 3))
         augmented[:, :2, :2], augmented[:, :2, 2] = a * dt, b * dt
         exponentials = np.array([scipy.linalg.expm(m) for m in augmented])
-        self._ad, self._bd = exponentials[:, :2, :2], exponentials[:, :2, 2]
+        # the six 2 x 2 Ad and 2-vectors Bd as (6,) columns: elementwise products beat einsum here
+        (self._a00, self._a01), (self._a10, self._a11) = exponentials[:, 0, :2].T, exponentials[:, 1, :2].T
+        self._b0, self._b1 = exponentials[:, 0, 2], exponentials[:, 1, 2]
+        self._mask = selected.astype(float)
         self.reset()
 
     def step(self, w: np.ndarray) -> None:
         """x <- Ad x + Bd w over dt with w held; unselected axes see no input and stay at rest."""
-        self.last_input = np.where(self.selected, w, 0.0)
-        self.state = np.einsum("aij,aj->ai", self._ad, self.state) + self._bd * self.last_input[:, None]
+        w = self._mask * w
+        e, z = self.state
+        self.state = (self._a00 * e + self._a01 * z + self._b0 * w, self._a10 * e + self._a11 * z + self._b1 * w)
+        self.last_input = w
         self.held = False
         self.steps += 1
 
@@ -135,14 +135,14 @@ class AxisFilter(ABC):
 
     def reset(self) -> None:
         """Back to rest: no offset, no rate, no integral."""
-        self.state = np.zeros((6, 2))
+        self.state = (np.zeros(6), np.zeros(6))  # (e, the second state), per axis
         self.last_input = np.zeros(6)
         self.held = False
         self.steps = 0  # taken with a fresh wrench since the last reset
 
     def offset(self) -> np.ndarray:
         """e per axis, in the task frame."""
-        return self.state[:, 0].copy()
+        return self.state[0].copy()
 
     def rates(self) -> tuple[np.ndarray, np.ndarray]:
         """(e', e'') per axis at the state with the last input held; zero while held."""
@@ -180,10 +180,10 @@ class Admittance(AxisFilter):
 
     def hold(self) -> None:
         super().hold()
-        self.state[:, 1] = 0.0  # so that the offset does not move on when the wrench comes back
+        self.state = (self.state[0], np.zeros(6))  # so that the offset does not move on when the wrench comes back
 
     def _rates(self) -> tuple[np.ndarray, np.ndarray]:
-        e, velocity = self.state[:, 0], self.state[:, 1]
+        e, velocity = self.state
         return velocity.copy(), (self.last_input - self.damping * velocity - self.stiffness * e) / self.mass
 
     def __repr__(self) -> str:
@@ -217,7 +217,7 @@ class ForcePI(AxisFilter):
     def _rates(self) -> tuple[np.ndarray, np.ndarray]:
         w = self.last_input
         # e'' = k_P w' + k_I w: the measured wrench's derivative is left out (it is noise)
-        return self.proportional_gain * w + self.integral_gain * self.state[:, 1], self.integral_gain * w
+        return self.proportional_gain * w + self.integral_gain * self.state[1], self.integral_gain * w
 
     def __repr__(self) -> str:
         return (
@@ -263,16 +263,16 @@ class ReferenceShaping:
 
         measured, desired: [f; mu] world-aligned at the end effector's origin.
         """
-        rotation = self.task_rotation(kinematics)
+        rotation = np.zeros((6, 6))  # diag(R_t, R_t)
+        rotation[:3, :3] = rotation[3:, 3:] = self.task_rotation(kinematics)
         stale = measured is None
         if stale:
             self.law.hold()
         else:
-            self.law.step(_rotate(rotation.T, measured - desired))
+            self.law.step(rotation.T @ (measured - desired))
         velocity, acceleration = self.law.rates()
         e = self.law.offset()
-        offset, velocity = _rotate(rotation, e), _rotate(rotation, velocity)
-        acceleration = _rotate(rotation, acceleration)
+        offset, velocity, acceleration = np.vstack((e, velocity, acceleration)) @ rotation.T
         shaped = PoseReference(
             reference.position + offset[:3],
             pin.exp3(offset[3:]) @ reference.rotation,
