@@ -6,6 +6,10 @@ constant, zero feedforward); the last of the two to arrive is followed. For each
 it computes u = J_r^{+(eps)} (F(r) - dr/dt) and publishes `velocity_commands` and
 `task_error` (r).
 
+With `force_control` (notes 001) it also takes `wrench` (the wrist sensor) and
+`wrench_reference` (f_ref), and runs admittance or hybrid force/position on the pose
+reference, or impedance on the effort output (control_core.control.force_step).
+
 With use_sim_time (the sim in lockstep) it answers each state once, with the reference
 sample stamped at the state's own time, waiting for that sample if it has not come yet;
 the graph then computes exactly what the core loop computes. In wall time it uses the
