@@ -16,4 +16,5 @@ kinematic_controller:
     hybrid.selected_axes: [false, false, true, false, false, false]
     hybrid.proportional_gain: [0.002, 0.002, 0.002, 0.02, 0.02, 0.02]  # [m/s per N, rad/s per N m]
     hybrid.integral_gain: [0.01, 0.01, 0.01, 0.1, 0.1, 0.1]            # [m/s per N s, rad/s per N m s]
+    hybrid.max_velocity: [0.02, 0.02, 0.02, 0.2, 0.2, 0.2]           # [m/s, rad/s] the approach speed
     wrench_timeout: 0.1          # [s] of the joint_states stamps

@@ -62,6 +62,12 @@ FORCE_PARAMETERS = (
         f"Hybrid: k_I [m/s per N s, rad/s per N m s] >= 0, {AXES_NOTE}.",
     ),
     ParameterSpec(
+        "hybrid.max_velocity",
+        [0.02, 0.02, 0.02, 0.2, 0.2, 0.2],
+        f"Hybrid: v_max [m/s, rad/s] > 0 of the force loop's e', {AXES_NOTE}; beyond it the integral stops "
+        "(anti-windup), so a contact is met at most at v_max.",
+    ),
+    ParameterSpec(
         "impedance.stiffness",
         [500.0, 500.0, 500.0, 5.0, 5.0, 5.0],
         f"Impedance: K_p [N/m, N m/rad] >= 0, {AXES_NOTE}; 0 on an axis: the contact wrench there is f_ref.",

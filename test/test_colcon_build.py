@@ -170,7 +170,7 @@ def test_sourcing_install_setup_bash_puts_the_package_on_the_ament_prefix_path(w
     unset = ("AMENT_PREFIX_PATH", "COLCON_PREFIX_PATH")  # a fresh shell's: the install alone
     environment = {key: value for key, value in os.environ.items() if key not in unset}
     sourced = subprocess.run(
-        ["bash", "-c", f"source {setup_bash} && echo \"$AMENT_PREFIX_PATH\""],
+        ["bash", "-c", f'source {setup_bash} && echo "$AMENT_PREFIX_PATH"'],
         env=environment,
         capture_output=True,
         text=True,

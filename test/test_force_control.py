@@ -68,6 +68,17 @@ def test_unselected_axes_stay_at_rest_and_a_held_admittance_stops_moving():
     np.testing.assert_array_equal(admittance.offset(), before)
 
 
+def test_the_force_pi_stops_integrating_beyond_its_velocity_limit():
+    """Free space, w = -10 N: k_P w = -0.02 m/s already, so with v_max = 0.01 m/s e moves at -0.01 m/s and z stays 0."""
+    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, DT, [0.01] * 6)
+    for _ in range(100):
+        loop.step(np.full(6, -10.0))
+    assert loop.offset()[2] == pytest.approx(-0.01 * 100 * DT, rel=1e-12) and loop.state[1][2] == 0.0
+    assert loop.rates()[0][2] == -0.01 and loop.rates()[1][2] == 0.0
+    loop.step(np.full(6, 1.0))  # near f_ref again: the exact PI from the held integral
+    assert loop.offset()[2] == pytest.approx(-0.01 + 2e-3 * DT + 1e-2 * DT**2 / 2, rel=1e-12)
+
+
 def test_the_force_pi_integrates_the_wrench_error_in_closed_form():
     """e' = k_P w + k_I integral(w): under a constant w, e(t) = k_P w t + k_I w t^2 / 2."""
     k_p, k_i, w = 2e-3, 5e-3, -4.0
@@ -212,9 +223,9 @@ def test_admittance_against_a_spring_plane_rests_at_the_closed_form_equilibrium(
 
 def test_hybrid_control_presses_with_f_ref_and_slides_along_the_plane_on_the_reference():
     """Force along z (PI), position along the rest: 1 cm above the plane, f_ref = 10 N; from 2 s the
-    reference slides 0.2 m along x at 5 cm/s to 6 s. Measured: contact at 0.29 s (peak 20.1 N: the
-    integral winds up in free space), |f_z - 10| < 0.1 N from 1.09 s; while sliding |f_z - 10| <= 0.022 N,
-    path error <= 0.11 mm; 4.5e-6 N off at 9 s."""
+    reference slides 0.2 m along x at 5 cm/s to 6 s. Measured: contact at 0.50 s at v_max = 2 cm/s, peak
+    11.1 N (without the anti-windup: at 0.29 s, 20.1 N), |f_z - 10| < 0.1 N from 1.16 s; while sliding
+    |f_z - 10| <= 0.022 N, path error <= 0.11 mm."""
     _, start = start_pose()
     height = start.position[2] - 0.01
 
@@ -223,7 +234,7 @@ def test_hybrid_control_presses_with_f_ref_and_slides_along_the_plane_on_the_ref
         x = 0.05 * float(np.clip(t - 2.0, 0.0, 4.0))
         return PoseReference(start.position + [x, 0.0, 0.0], start.rotation, np.array([0.05 * moving, 0.0, 0.0]))
 
-    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, DT)
+    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, DT, [0.02] * 6)
     step = ForceControlledStep(kinematic_step(), TOOL, shaping=ReferenceShaping(loop, TOOL, BASE))
     desired = FrameWrench(BASE, np.array([0, 0, 10.0, 0, 0, 0]))
     history = run_on_the_velocity_interface(step, reference, height, desired, 900)
@@ -233,6 +244,7 @@ def test_hybrid_control_presses_with_f_ref_and_slides_along_the_plane_on_the_ref
     sliding = (time > 2.2) & (time < 6.0)
     path_error = np.abs(x - np.array([reference(t).position[0] for t in time]))[sliding]
     assert reached - contact < 1.0, f"contact at {contact:.2f} s, |f_z - 10| < 0.1 N from {reached:.2f} s"
+    assert force.max() < 12.0, f"the contact's peak is {force.max():.2f} N"
     assert np.abs(force[sliding] - 10.0).max() < 0.1, f"f_z off by {np.abs(force[sliding] - 10.0).max():.3g} N"
     assert path_error.max() < 1e-3 and np.abs(y - start.position[1]).max() < 1e-6
     assert force[-1] == pytest.approx(10.0, abs=5e-5)

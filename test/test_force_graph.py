@@ -203,7 +203,7 @@ class PlaneSensor:
 
 
 def test_hybrid_press_and_slide_through_the_graph_equals_the_core_loop(graph):
-    """The core test's press and slide (test_force_control.py: PI k_P 2e-3, k_I 1e-2 on z, f_ref 10 N,
+    """The core test's press and slide (test_force_control.py: PI k_P 2e-3, k_I 1e-2, v_max 2 cm/s on z, f_ref 10 N,
     a plane of 1e4 N/m 1 cm under the tool) with robot_sim and kinematic_controller in lockstep: the
     same tool positions and forces as the core loop's, cycle for cycle, and the press holds 10 N
     within 0.1 N while sliding with a path error under 1 mm."""
@@ -211,7 +211,7 @@ def test_hybrid_press_and_slide_through_the_graph_equals_the_core_loop(graph):
     height = start_reference.position[2] - 0.01
     reference = sliding_reference(start_reference)
     cycles = 400
-    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, 0.01)
+    loop = ForcePI([2e-3] * 6, [1e-2] * 6, ON, 0.01, [0.02, 0.02, 0.02, 0.2, 0.2, 0.2])  # the node's v_max
     step = ForceControlledStep(kinematic_step(), TOOL, shaping=ReferenceShaping(loop, TOOL, KR5.frame_id("base_link")))
     desired = FrameWrench(KR5.frame_id("base_link"), np.array([0, 0, 10.0, 0, 0, 0]))
     core = run_on_the_velocity_interface(step, reference, height, desired, cycles)

@@ -196,16 +196,32 @@ class Admittance(AxisFilter):
 class ForcePI(AxisFilter):
     r"""e' = k_P w + k_I z, z' = w per force-controlled axis; the state [e, z].
 
+    Anti-windup by conditional integration: on an axis where the step would take |e'| beyond
+    v_max (free space, the force far from f_ref), z is not integrated and e moves at
+    sat(k_P w + k_I z, v_max), so the loop reaches a contact at most at v_max and without an
+    integral wound up on the way. Below v_max the step is the exact ZOH one.
+
     Args:
         proportional_gain: k_P,i >= 0 [m/s per N, rad/s per N m].
         integral_gain: k_I,i >= 0 [m/s per N s, rad/s per N m s].
         selected_axes: S, the force-controlled axes.
         dt: the control period [s].
+        max_velocity: v_max,i > 0 [m/s, rad/s]; inf: no limit.
     """
 
-    def __init__(self, proportional_gain: object, integral_gain: object, selected_axes: object, dt: float) -> None:
+    def __init__(
+        self,
+        proportional_gain: object,
+        integral_gain: object,
+        selected_axes: object,
+        dt: float,
+        max_velocity: object = (np.inf,) * 6,
+    ) -> None:
         self.proportional_gain = _six("hybrid.proportional_gain", proportional_gain)
         self.integral_gain = _six("hybrid.integral_gain", integral_gain)
+        self.max_velocity = np.asarray(max_velocity, dtype=float)
+        if self.max_velocity.shape != (6,) or np.any(np.isnan(self.max_velocity)) or np.any(self.max_velocity <= 0):
+            raise ValueError(f"hybrid.max_velocity must be 6 numbers > 0, got {np.asarray(max_velocity).tolist()}")
         selected = _selection("hybrid.selected_axes", selected_axes)
         if np.any(selected & (self.proportional_gain == 0.0) & (self.integral_gain == 0.0)):
             raise ValueError("hybrid: a force-controlled axis needs a proportional or an integral gain > 0")
@@ -214,15 +230,36 @@ class ForcePI(AxisFilter):
         b = np.stack((self.proportional_gain, np.ones(6)), axis=1)
         super().__init__(a, b, dt, selected)
 
+    def step(self, w: np.ndarray) -> None:
+        e, z = self.state
+        super().step(w)
+        rate = self.proportional_gain * self.last_input + self.integral_gain * self.state[1]
+        saturated = np.abs(rate) > self.max_velocity
+        if np.any(saturated):
+            frozen = self.proportional_gain * self.last_input + self.integral_gain * z
+            limited = np.clip(frozen, -self.max_velocity, self.max_velocity)
+            self.state = (
+                np.where(saturated, e + limited * self.dt, self.state[0]),
+                np.where(saturated, z, self.state[1]),
+            )
+        self.saturated = saturated
+
+    def reset(self) -> None:
+        super().reset()
+        self.saturated = np.zeros(6, dtype=bool)
+
     def _rates(self) -> tuple[np.ndarray, np.ndarray]:
         w = self.last_input
-        # e'' = k_P w' + k_I w: the measured wrench's derivative is left out (it is noise)
-        return self.proportional_gain * w + self.integral_gain * self.state[1], self.integral_gain * w
+        rate = self.proportional_gain * w + self.integral_gain * self.state[1]
+        limited = np.clip(rate, -self.max_velocity, self.max_velocity)
+        # e'' = k_P w' + k_I w: the measured wrench's derivative is left out (it is noise); 0 while limited
+        return limited, np.where(self.saturated, 0.0, self.integral_gain * w)
 
     def __repr__(self) -> str:
         return (
             f"ForcePI(force axes={[a for a, s in zip(AXES, self.selected, strict=True) if s]}, "
-            f"k_P={self.proportional_gain.tolist()}, k_I={self.integral_gain.tolist()})"
+            f"k_P={self.proportional_gain.tolist()}, k_I={self.integral_gain.tolist()}, "
+            f"v_max={self.max_velocity.tolist()})"
         )
 
 

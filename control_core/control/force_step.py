@@ -154,6 +154,10 @@ def build_force_part(robot: RobotModel, values: dict[str, Any]) -> ReferenceShap
         )
     else:
         law = ForcePI(
-            values["hybrid.proportional_gain"], values["hybrid.integral_gain"], values["hybrid.selected_axes"], dt
+            values["hybrid.proportional_gain"],
+            values["hybrid.integral_gain"],
+            values["hybrid.selected_axes"],
+            dt,
+            values["hybrid.max_velocity"],
         )
     return ReferenceShaping(law, end_effector, control_frame)
