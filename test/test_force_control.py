@@ -278,3 +278,26 @@ def test_impedance_on_the_effort_interface_presses_with_f_ref_along_a_zero_stiff
             q, qd = dynamics.substep(q, qd, tau + jacobian[:3].T @ force, DT / dynamics.substeps)
         forces.append(force[2])
     assert forces[-1] == pytest.approx(10.0, abs=0.05), f"f_z {forces[-1]:.4f} N at 3 s"
+
+
+def test_reference_shaping_acts_along_the_turned_task_frames_axes():
+    """Task frame link_3 (turned at PRESS_START): a push along its x moves the reference along R_t x, a
+    moment about its z turns it about R_t z, by the filters' own offsets; twists likewise (scipy's rotations)."""
+    kinematics, start = start_pose()
+    frame = KR5.frame_id("link_3")
+    turn = kinematics.placement(frame).rotation.copy()
+    admittance = Admittance([2.0] * 6, [0.7] * 6, [100.0] * 6, [True, False, False, False, False, True], DT)
+    shaping = ReferenceShaping(admittance, TOOL, frame)
+    push = np.concatenate((turn @ [3.0, 1.0, 0.0], turn @ [0.0, 0.5, 0.2]))  # task-frame y and rx are off
+    reference = PoseReference(start.position, start.rotation, np.array([0.01, 0.0, 0.0]))
+    for _ in range(5):
+        shaped, sample = shaping.shape(kinematics, reference, push, np.zeros(6))
+    e = admittance.offset()
+    assert np.count_nonzero(e) == 2 and e[0] > 0.0 and e[5] > 0.0
+    np.testing.assert_allclose(shaped.position, start.position + turn @ [e[0], 0.0, 0.0], atol=1e-15)
+    expected = Rotation.from_rotvec(turn @ [0.0, 0.0, e[5]]).as_matrix() @ start.rotation
+    np.testing.assert_allclose(shaped.rotation, expected, atol=1e-14)
+    velocity = admittance.rates()[0]
+    np.testing.assert_allclose(shaped.linear_velocity, [0.01, 0.0, 0.0] + turn @ [velocity[0], 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(shaped.angular_velocity, turn @ [0.0, 0.0, velocity[5]], atol=1e-15)
+    np.testing.assert_allclose(sample.offset, e)
