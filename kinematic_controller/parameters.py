@@ -126,6 +126,35 @@ KINEMATIC_PARAMETERS = ROBOT_PARAMETERS + (
         "Supervision: frames kept clear of the obstacles; empty: the end effector.",
         empty_type=Parameter.Type.STRING_ARRAY,
     ),
+    ParameterSpec(
+        "incoming_command_timeout",
+        0.1,
+        "MoveIt Servo's: a command on ~/delta_twist_cmds or ~/delta_joint_cmds is followed this long after its "
+        "stamp [s]; then the robot holds where it stopped.",
+        minimum=1e-3,
+        maximum=60.0,
+    ),
+    ParameterSpec(
+        "servo_stop_duration",
+        0.0,
+        "When a servo command goes stale, the time [s] its velocity takes to fall to zero at constant "
+        "deceleration; 0: zero velocity at once (Servo's halt without its smoothing).",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    ParameterSpec(
+        "command_in_type",
+        "speed_units",
+        "MoveIt Servo's: speed_units (m/s, rad/s) or unitless (components in [-1, 1] times scale.*).",
+        choices=("speed_units", "unitless"),
+    ),
+    ParameterSpec("scale.linear", 0.4, "Unitless twists: the linear speed of 1 [m/s].", minimum=0.0, maximum=100.0),
+    ParameterSpec(
+        "scale.rotational", 0.8, "Unitless twists: the angular speed of 1 [rad/s].", minimum=0.0, maximum=100.0
+    ),
+    ParameterSpec(
+        "scale.joint", 0.5, "Unitless joint jogs: the joint speed of 1 [rad/s or m/s].", minimum=0.0, maximum=100.0
+    ),
 )
 PARAMETERS = KINEMATIC_PARAMETERS + FORCE_PARAMETERS
 
@@ -182,6 +211,8 @@ SCHEMA = NodeSchema(
         Topic("joint_reference", "trajectory_msgs/msg/JointTrajectory", "q_d(t) and derivatives, for task joint."),
         Topic("wrench", WRENCH, "The wrist sensor: on the tool by the environment, in header.frame_id at its origin."),
         Topic("wrench_reference", WRENCH, "f_ref for force_control, in header.frame_id's axes, at the end effector."),
+        Topic("~/delta_twist_cmds", "geometry_msgs/msg/TwistStamped", "Servo: the tool's twist in header.frame_id."),
+        Topic("~/delta_joint_cmds", "control_msgs/msg/JointJog", "Servo: velocities of the joints named."),
     ),
     publishes=(
         Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per output_interface."),
@@ -192,6 +223,7 @@ SCHEMA = NodeSchema(
             "[w, sigma_1, sigma_2, sigma_3, 1/sigma_1, 1/sigma_2, 1/sigma_3] of the end effector's J_v: "
             "Yoshikawa's w, the velocity ellipsoid's semi-axes, the force ellipsoid's along the same axes.",
         ),
+        Topic("~/status", "std_msgs/msg/Int8", "MoveIt Servo's StatusCode, each servo cycle."),
         Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Law, convergence, refusals, 1 Hz."),
     ),
 )
