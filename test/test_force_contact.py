@@ -1,0 +1,102 @@
+"""The issue's press and slide against the sim's own contact (robot_sim with `world` and its wrist
+sensor, from the contact branch): skipped until robot_sim has them. KR5 over the kr5_table (stiffness
+1e4 N/m, friction 0.5), config/kinematic_controller_press.yaml, lockstep."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from control_core.model.robot_model import Kinematics, RobotModel
+from control_core.references.pose_reference import PoseReference
+from kinematic_controller.node import KinematicControllerNode
+from robot_sim.node import RobotSimNode
+from robot_sim.parameters import SCHEMA as SIM_SCHEMA
+from ros_adapters.messages import reference_message, time_ns
+from ros_adapters.wrench import wrench_stamped
+
+SIM_PARAMETERS = {spec.name for spec in SIM_SCHEMA.parameters}
+pytestmark = pytest.mark.skipif(
+    not {"world", "wrench_sensor"} <= SIM_PARAMETERS, reason="robot_sim has no world contact nor wrist sensor yet"
+)
+
+KR5 = RobotModel.shipped("kuka_kr5")
+TOOL = KR5.frame_id("tool0")
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "kinematic_controller_press.yaml"
+#: The tool pointing down 2.5 cm above the table top (its probe ball's bottom at z = 0.415 m).
+ABOVE_THE_TABLE = np.array([1.5708, -1.3, 0.4, 0.0, 0.9, 0.0])
+SLIDE_FROM, SPEED, LENGTH, CYCLES = 3.0, 0.05, 0.2, 800
+
+
+def run(graph, down: float, **controller) -> tuple[np.ndarray, Callable[[float], PoseReference]]:
+    """Per state: t, tool position, the sensor's force in base_link axes; the reference slides along x from
+    SLIDE_FROM at SPEED for LENGTH, `down` [m] below the start; wrench_reference 10 N up (the table's push)."""
+    kinematics = Kinematics(KR5)
+    kinematics.update(ABOVE_THE_TABLE)
+    start, rotation = kinematics.placement(TOOL).translation.copy(), kinematics.placement(TOOL).rotation.copy()
+
+    def reference(t: float) -> PoseReference:
+        moving = SLIDE_FROM <= t < SLIDE_FROM + LENGTH / SPEED
+        x = SPEED * float(np.clip(t - SLIDE_FROM, 0.0, LENGTH / SPEED))
+        return PoseReference(start + [x, 0.0, -down], rotation, np.array([SPEED * moving, 0.0, 0.0]))
+
+    values = yaml.safe_load(CONFIG.read_text())["kinematic_controller"]["ros__parameters"]
+    node = graph.add(KinematicControllerNode, use_sim_time=True, **{**values, **controller})
+    helper = graph.node("press")
+    references = helper.create_publisher(MultiDOFJointTrajectory, "reference", 10)
+    force_reference = helper.create_publisher(WrenchStamped, "wrench_reference", 10)
+    wrenches: dict[int, WrenchStamped] = {}
+    history = []
+    helper.create_subscription(WrenchStamped, "wrench", lambda m: wrenches.__setitem__(time_ns(m.header.stamp), m), 100)
+
+    def on_state(message: JointState) -> None:
+        stamp = time_ns(message.header.stamp)
+        state = Kinematics(KR5)
+        state.update(np.array(message.position))
+        placement, wrench = state.placement(TOOL), wrenches.pop(stamp, None)
+        force = np.full(3, np.nan)
+        if wrench is not None:
+            force = placement.rotation @ [wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z]
+        history.append((stamp * 1e-9, *placement.translation, *force))
+        references.publish(reference_message(reference(stamp * 1e-9), stamp, "base_link", "tool0"))
+
+    helper.create_subscription(JointState, "joint_states", on_state, 100)
+    graph.spin_until(lambda: force_reference.get_subscription_count() > 0, 10, "the wrench_reference subscription")
+    force_reference.publish(wrench_stamped(np.array([0, 0, 10.0, 0, 0, 0]), "base_link", 0))
+    graph.spin_until(lambda: node.desired_wrench is not None, 10, "the wrench reference")
+    graph.add(
+        RobotSimNode, mode="lockstep", robot="kuka_kr5", world="kr5_table", initial_positions=ABOVE_THE_TABLE.tolist()
+    )
+    graph.spin_until(lambda: len(history) >= CYCLES, 120, f"{CYCLES} states")
+    return np.array(history[:CYCLES]), reference
+
+
+def test_hybrid_presses_the_table_with_10_n_and_slides_along_it(graph):
+    """Measured (scratch merge with the contact branch, load ~14): contact at 1.27 s (v_max 2 cm/s over
+    2.5 cm), peak 11.07 N, |f_z - 10| < 0.1 N 0.12 s later; sliding 0.2 m at 5 cm/s: |f_z - 10| <= 0.0009 N,
+    path error 0.018 mm, friction -5.0 N along x (mu 0.5 of 10 N)."""
+    history, reference = run(graph, 0.0)
+    time, x, fx, fz = history[:, 0], history[:, 1], history[:, 4], history[:, 6]
+    contact = time[np.argmax(fz > 0.05)]
+    reached = time[np.argmax(np.abs(fz - 10.0) < 0.1)]
+    sliding = (time > SLIDE_FROM + 0.2) & (time < SLIDE_FROM + LENGTH / SPEED)
+    path_error = np.abs(x - np.array([reference(t).position[0] for t in time]))[sliding]
+    assert reached - contact < 1.0, f"contact at {contact:.2f} s, within 0.1 N of 10 N from {reached:.2f} s"
+    assert np.abs(fz[sliding] - 10.0).max() < 0.1, f"f_z off by {np.abs(fz[sliding] - 10.0).max():.3g} N"
+    assert path_error.max() < 1e-3, f"path error {path_error.max() * 1e3:.3g} mm"
+    assert np.nanmean(fx[sliding]) == pytest.approx(-5.0, rel=0.05)  # the table's friction, mu f_n
+
+
+def test_without_force_control_a_position_command_into_the_table_gets_what_its_spring_gives(graph):
+    """The same press as a position command 1.5 cm into the table (reference 4 cm below the start): the
+    sensor reports the table's k * depth, ~146 N (measured 145.5 N), not the 10 N asked for."""
+    history, _ = run(graph, 0.04, force_control="none")
+    fz = history[:, 6]
+    assert fz[250] == pytest.approx(1e4 * 0.015, rel=0.05) and fz[250] > 100.0
