@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -19,7 +19,7 @@ from control_core.references.pose_reference import PoseReference
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from robot_sim.parameters import SCHEMA as SIM_SCHEMA
-from ros_adapters.messages import reference_message, time_ns
+from ros_adapters.messages import pose_stamped, reference_message, time_ns
 from ros_adapters.wrench import wrench_stamped
 
 SIM_PARAMETERS = {spec.name for spec in SIM_SCHEMA.parameters}
@@ -100,3 +100,57 @@ def test_without_force_control_a_position_command_into_the_table_gets_what_its_s
     history, _ = run(graph, 0.04, force_control="none")
     fz = history[:, 6]
     assert fz[250] == pytest.approx(1e4 * 0.015, rel=0.05) and fz[250] > 100.0
+
+
+def test_an_external_wrench_step_moves_the_admittance_as_its_second_order_response(graph):
+    """robot_sim's external_wrench of 20 N along base x in free space, felt by its wrist sensor;
+    admittance along x (M 10 kg, zeta 0.5, K 400 N/m) on the velocity interface: the tool's
+    displacement follows the closed-form response within 5 % of its 5.8 cm peak (measured in the scratch
+    merge: 0.33 mm, 0.6 %)."""
+    from test_force_control import PRESS_START, second_order_step
+    from test_force_graph import MASS, PUSH, RATIO, STIFFNESS, X_ONLY
+
+    kinematics = Kinematics(KR5)
+    kinematics.update(PRESS_START)
+    x0 = float(kinematics.placement(TOOL).translation[0])
+    target = PoseReference(kinematics.placement(TOOL).translation.copy(), kinematics.placement(TOOL).rotation.copy())
+    node = graph.add(
+        KinematicControllerNode,
+        use_sim_time=True,
+        end_effector_frame="tool0",
+        gain=20.0,
+        force_control="admittance",
+        **{
+            "admittance.selected_axes": X_ONLY,
+            "admittance.mass": [MASS] * 6,
+            "admittance.damping_ratio": [RATIO] * 6,
+            "admittance.stiffness": [STIFFNESS] * 6,
+        },
+    )
+    helper = graph.node("push")
+    poses = helper.create_publisher(PoseStamped, "target_pose", 10)
+    graph.spin_until(lambda: poses.get_subscription_count() > 0, 10, "the target_pose subscription")
+    poses.publish(pose_stamped(target, 0, "base_link"))
+    graph.spin_until(lambda: node.source == "target_pose", 10, "the target")
+    positions: list[float] = []
+    helper.create_subscription(
+        JointState, "joint_states", lambda m: positions.append(_tool_x(np.array(m.position))), 100
+    )
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    push = helper.create_publisher(WrenchStamped, "external_wrench", 10)
+    graph.spin_until(lambda: push.get_subscription_count() > 0, 10, "the external_wrench subscription")
+    push.publish(wrench_stamped(np.array([PUSH, 0, 0, 0, 0, 0]), "base_link", 0))
+    graph.spin_until(lambda: node.force_part.law.steps > 0 or sim.sim.steps > 200, 30, "the push felt")
+    graph.spin_until(lambda: node.force_part.law.steps >= 300, 60, "300 admittance steps")
+    steps, cycles = node.force_part.law.steps, node.cycles
+    first = cycles - steps  # the cycle of the first step; the tool is at e one cycle later
+    e = second_order_step(MASS, 2 * RATIO * np.sqrt(MASS * STIFFNESS), STIFFNESS, PUSH, np.arange(1, steps + 1) * 0.01)
+    moved = np.array(positions[first + 1 : first + 1 + steps]) - x0
+    deviation = np.abs(moved - e[: len(moved)]).max()
+    assert deviation <= 0.05 * e.max(), f"{deviation:.3g} m off the closed form, peak {e.max():.3g} m"
+
+
+def _tool_x(q: np.ndarray) -> float:
+    kinematics = Kinematics(KR5)
+    kinematics.update(q)
+    return float(kinematics.placement(TOOL).translation[0])
