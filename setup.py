@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config/containers", glob("config/containers/*.yaml")),
         (f"share/{PACKAGE}/config/drives", glob("config/drives/*.yaml")),
         (f"share/{PACKAGE}/config/worlds", glob("config/worlds/*.yaml")),
         (f"share/{PACKAGE}/config/robots", glob("config/robots/*.urdf") + glob("config/robots/*.srdf")),
@@ -43,6 +44,7 @@ setup(
             "live_view = graph_tools.views.live_view:main",
             "bag_view = graph_tools.views.bag_view:main",
             "cspace_plot = graph_tools.plots.cspace_plot:main",
+            "node_container = graph_tools.container:main",
         ],
     },
 )

@@ -13,9 +13,7 @@ cause is logged with its traceback (throttled), counted, and reported until a cy
 
 from __future__ import annotations
 
-import gc
 import sys
-import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -29,12 +27,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from control_core.model.robot_model import RobotModel, RobotModelError
 from ros_adapters.node_logging import RefusalWarnings
+from ros_adapters.spinning import spin_nodes
 
 if TYPE_CHECKING:
     from ros_adapters.schema import NodeSchema
@@ -318,6 +316,19 @@ class Diagnostics:
         self._publisher.publish(array)
 
 
+def load_yaml_file(path: Path, what: str) -> Any:
+    """The content of the YAML file `path`; ValueError naming `what` and the line when it cannot be read."""
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise ValueError(f"cannot read {what} {path}: {error.strerror}") from error
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(error, "problem", None) or error
+        raise ValueError(f"{what} {path} is not valid YAML{where}: {problem}") from error
+
+
 def params_file_problem(args: Sequence[str]) -> str | None:
     """Why a `--params-file` among the ROS arguments cannot be used, or None: checked before
     rclpy.init, which fails on it with a traceback (and rcl's parser names no line)."""
@@ -331,13 +342,9 @@ def params_file_problem(args: Sequence[str]) -> str | None:
             return "--params-file needs the name of a parameters file"
         path = Path(arguments[index + 1])
         try:
-            content = yaml.safe_load(path.read_text())
-        except OSError as error:
-            return f"cannot read the parameters file {path}: {error.strerror}"
-        except yaml.YAMLError as error:
-            mark = getattr(error, "problem_mark", None)
-            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-            return f"the parameters file {path} is not valid YAML{where}: {getattr(error, 'problem', None) or error}"
+            content = load_yaml_file(path, "the parameters file")
+        except ValueError as error:
+            return str(error)
         if not isinstance(content, dict):
             return f"the parameters file {path} is not a mapping of node names to ros__parameters"
     return None
@@ -385,30 +392,4 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, sc
         # returns): a shutdown like one during the spin, not a crash.
         rclpy.try_shutdown()
         return 0
-    executor = EventsExecutor()
-    executor.add_node(node)
-    gc.freeze()  # the start-up objects are long-lived; keep the collector off them
-    code = 0
-    try:
-        # EventsExecutor.spin() with no timeout never wakes in this rclpy (7.1.6), not even
-        # for timers or SIGINT; spin_once with a finite timeout does.
-        while rclpy.ok() and not getattr(node, "finished", False):
-            executor.spin_once(timeout_sec=0.1)
-        linger = time.monotonic() + 0.5
-        while rclpy.ok() and time.monotonic() < linger:
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except getattr(node, "fatal_errors", ()) as error:
-        print(f"error: {error}", file=sys.stderr)
-        code = 2
-    except Exception:
-        # A callback that was publishing when a signal shut the context down fails on the
-        # dead context (RCLError, or pybind11's RuntimeError); that is the shutdown, not a fault.
-        if rclpy.ok():
-            raise
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_nodes([node])

@@ -49,6 +49,7 @@ TOOLS = {
     "cspace_plot": ("world", "PNG"),
     "region_of_attraction": ("robot", "PNG"),
     "swing_up_plot": ("robot", "PNG"),
+    "node_container": ("YAML", "nodes", "namespace", "parameters", "SIGINT"),
 }
 FORBIDDEN = 97
 NO_ROS = f"""

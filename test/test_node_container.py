@@ -1,0 +1,122 @@
+"""node_container: the package's nodes in one process from one YAML file.
+
+Example 1 through the container (the shipped file, in lockstep, in a namespace) gives the
+core loop's states to the bit; a node that cannot start stops the whole start with its name
+and reason; SIGINT stops every node with exit 0; a bad file is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import signal
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from processes import executable, logs, running
+from sensor_msgs.msg import JointState
+from test_help import SCHEMAS
+
+from graph_tools.container import NODE_CLASSES, ContainerFileError, main, read_container_file
+from graph_tools.examples import EXAMPLES, run_in_core
+from ros_adapters.messages import time_ns
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTAINERS = ROOT / "config" / "containers"
+CYCLES = 1000  # the monitor in another process may hear the first states late (discovery): its tail is compared
+
+
+def lockstep_variant(shipped: Path, folder: Path, namespace: str) -> Path:
+    """The shipped container file with the sim in lockstep, the others on sim time, every node in `namespace`."""
+    content = yaml.safe_load(shipped.read_text())
+    for entry in content["nodes"]:
+        files = entry.get("params_file", [])
+        entry["params_file"] = [str(shipped.parent / name) for name in ([files] if isinstance(files, str) else files)]
+        entry["namespace"] = namespace
+        lockstep = {"mode": "lockstep"} if entry["executable"] == "robot_sim" else {"use_sim_time": True}
+        entry["parameters"] = {**entry.get("parameters", {}), **lockstep}
+    path = folder / f"lockstep_{shipped.name}"
+    path.write_text(yaml.safe_dump(content))
+    return path
+
+
+@pytest.mark.process
+def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(graph, tmp_path):
+    """In params files keyed by bare node names (robot_sim:) a namespaced node finds nothing, as rcl
+    matches full names; so the namespace here is the root's, and /arm1 is the many-robots benchmark's."""
+    path = lockstep_variant(CONTAINERS / "example1.yaml", tmp_path, "")
+    example = dataclasses.replace(EXAMPLES["example1_saturated"], cycles=CYCLES)
+    expected = run_in_core(example, enforce_limits=True)
+    states: dict[int, np.ndarray] = {}
+    monitor = graph.node("monitor")
+    monitor.create_subscription(
+        JointState, "joint_states", lambda m: states.setdefault(time_ns(m.header.stamp), np.array(m.position)), 1000
+    )
+    dt_ns = 10_000_000
+    with running({"node_container": [str(path)]}, tmp_path) as processes:
+        container = processes["node_container"]
+        graph.spin_until(
+            lambda: CYCLES * dt_ns in states or container.exited() is not None, 90, f"the state of step {CYCLES}"
+        )
+        assert container.exited() is None, logs(tmp_path)
+        container.popen.send_signal(signal.SIGINT)
+        code = container.popen.wait(timeout=10)
+    assert code == 0, logs(tmp_path)
+    heard = sorted(k // dt_ns for k in states if k <= CYCLES * dt_ns)
+    contiguous = heard[-1] - heard[0] + 1 == len(heard)
+    assert contiguous and len(heard) >= CYCLES // 3, f"states heard: {len(heard)}, steps {heard[0]}..{heard[-1]}"
+    np.testing.assert_array_equal(np.array([states[k * dt_ns] for k in heard]), expected.positions[heard])
+    assert np.max(np.abs(expected.task_values[-1])) < 1e-3  # converged, so the container run did too
+    print(f"container, lockstep Example 1: steps {heard[0]}..{heard[-1]} equal the core loop to the bit")
+
+
+@pytest.mark.process
+def test_a_node_that_cannot_start_stops_the_start_with_its_name_and_reason(tmp_path):
+    path = tmp_path / "bad_robot.yaml"
+    path.write_text(
+        "nodes:\n"
+        "  - {executable: robot_sim, namespace: /arm1}\n"
+        "  - {executable: kinematic_controller, namespace: /arm1, parameters: {robot: no_such_robot}}\n"
+        "  - {executable: constant_pose_publisher, namespace: /arm1}\n"
+    )
+    result = subprocess.run([executable("node_container"), str(path)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2, result.stderr
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert errors[0].startswith("error: /arm1/kinematic_controller (kinematic_controller) cannot start: ")
+    assert "no_such_robot" in errors[0], errors[0]
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("nodes: [robot_sim\n", "is not valid YAML at line 2"),
+        ("- robot_sim\n", "non-empty list `nodes`"),
+        ("nodes: [{executable: robot_simm}]\n", "executable must be one of robot_sim,"),
+        ("nodes: [{executable: robot_sim, namespaces: /a}]\n", "unknown keys ['namespaces']"),
+        ("nodes: [{executable: robot_sim}, {executable: robot_sim}]\n", "two nodes with the same name /robot_sim"),
+        ("nodes: [{executable: robot_sim, parameters: {dt: [1, a]}}]\n", "parameter dt:"),
+        ("nodes: [{executable: robot_sim, params_file: missing.yaml}]\n", "cannot read the parameters file"),
+        ("nodes: [{executable: robot_sim, remappings: [a]}]\n", "remappings must be a mapping"),
+    ],
+)
+def test_a_bad_container_file_is_one_line_and_exit_2(tmp_path, capsys, text, reason):
+    path = tmp_path / "container.yaml"
+    path.write_text(text)
+    with pytest.raises(ContainerFileError, match=None) as refused:
+        read_container_file(path)
+    assert reason in str(refused.value), str(refused.value)
+    assert main(["node_container", str(path)]) == 2  # before rclpy starts
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and error.startswith("error: ") and reason in error, error
+
+
+def test_the_shipped_container_files_are_read_and_every_node_executable_can_be_contained():
+    for name in ("example1.yaml", "example2.yaml", "example3.yaml"):
+        entries = read_container_file(CONTAINERS / name)
+        assert [entry.executable for entry in entries][:2] == ["robot_sim", "kinematic_controller"], name
+        assert all(path.is_file() for entry in entries for path in entry.params_files), name
+    node_executables = {name for name, schema in SCHEMAS.items() if schema.subscribes or schema.publishes}
+    assert node_executables == set(NODE_CLASSES)
