@@ -64,6 +64,7 @@ from ros_adapters.node_support import (
     load_robot,
     run_node,
 )
+from ros_adapters.realtime import apply_realtime_options, check_realtime_options
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 
@@ -108,6 +109,7 @@ class KinematicControllerNode(ConfiguredNode):
         )
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"{self.controller!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+        apply_realtime_options(self, self.parameter_values)
 
     def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
         """<name>.* for each task of the stack; F's parameters default to the global ones."""
@@ -115,6 +117,7 @@ class KinematicControllerNode(ConfiguredNode):
 
     def configure(self, values: dict[str, Any]) -> None:
         """Build the whole configuration in locals; swap it in only when every part is accepted."""
+        check_realtime_options(values)
         robot = self.robot if hasattr(self, "robot") else load_robot(values)
         stack = task_settings(values)
         end_effector_frame = values["end_effector_frame"] or robot.default_end_effector

@@ -9,6 +9,7 @@ from rclpy.parameter import Parameter
 from control_core.control.configuration import CONTROL_FUNCTIONS, TASK_TYPES, TASKS
 from control_core.control.control_law import DEFAULT_DAMPING
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.realtime import REALTIME_PARAMETERS
 from ros_adapters.schema import NodeSchema, Topic
 
 PARAMETERS = ROBOT_PARAMETERS + (
@@ -125,6 +126,7 @@ PARAMETERS = ROBOT_PARAMETERS + (
         "Supervision: frames kept clear of the obstacles; empty: the end effector.",
         empty_type=Parameter.Type.STRING_ARRAY,
     ),
+    *REALTIME_PARAMETERS,
 )
 
 

@@ -57,6 +57,7 @@ from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, decode_flo
 from ros_adapters.messages import MessageRejected, pose_reference, set_transform, time_msg
 from ros_adapters.node_logging import log_parameter_changes
 from ros_adapters.node_support import ERROR, OK, WARN, ConfiguredNode, Diagnostics, InternalErrors, load_robot, run_node
+from ros_adapters.realtime import apply_realtime_options, check_realtime_options
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -103,6 +104,7 @@ class RobotSimNode(ConfiguredNode):
         self.diagnostics = Diagnostics(self, self.report)
         self.publish_state()
         log_parameter_changes(self)
+        apply_realtime_options(self, values)
         self.get_logger().info(
             f"{self.robot.name}: {self.robot.nq} joints {self.robot.joint_names}, {values['mode']} mode, "
             f"dt = {values['dt']} s, lower-level control {'on' if values['lower_level_control'] else 'ideal'}, "
@@ -118,6 +120,7 @@ class RobotSimNode(ConfiguredNode):
         if hasattr(self, "robot"):
             self.watched = watched
             return
+        check_realtime_options(values)
         robot = load_robot(values)
         dynamics = RigidBodyDynamics(robot, values["substeps"])
         frame = values["end_effector_frame"] or robot.default_end_effector

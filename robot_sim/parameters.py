@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from control_core.simulation.simulator import STREAMED_INTERFACES, Interface
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.realtime import REALTIME_PARAMETERS
 from ros_adapters.schema import NodeSchema, Topic
 
 PARAMETERS = (
@@ -85,6 +86,7 @@ PARAMETERS = (
         "position, pose, effort. Velocity and effort commands are rates and torques; position and pose "
         "commands are setpoints, held with no timeout as ros2_control's forward position controller does.",
     ),
+    *REALTIME_PARAMETERS,
 )
 
 
