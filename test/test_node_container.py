@@ -1,6 +1,6 @@
 """node_container: the package's nodes in one process from one YAML file.
 
-Example 1 through the container (the shipped file, in lockstep, in a namespace) gives the
+Example 1 through the container (the shipped file, in lockstep) gives the
 core loop's states to the bit; a node that cannot start stops the whole start with its name
 and reason; SIGINT stops every node with exit 0; a bad file is one line and exit 2.
 """
@@ -28,13 +28,12 @@ CONTAINERS = ROOT / "config" / "containers"
 CYCLES = 1000  # the monitor in another process may hear the first states late (discovery): its tail is compared
 
 
-def lockstep_variant(shipped: Path, folder: Path, namespace: str) -> Path:
-    """The shipped container file with the sim in lockstep, the others on sim time, every node in `namespace`."""
+def lockstep_variant(shipped: Path, folder: Path) -> Path:
+    """The shipped container file with the sim in lockstep and the others on sim time."""
     content = yaml.safe_load(shipped.read_text())
     for entry in content["nodes"]:
         files = entry.get("params_file", [])
         entry["params_file"] = [str(shipped.parent / name) for name in ([files] if isinstance(files, str) else files)]
-        entry["namespace"] = namespace
         lockstep = {"mode": "lockstep"} if entry["executable"] == "robot_sim" else {"use_sim_time": True}
         entry["parameters"] = {**entry.get("parameters", {}), **lockstep}
     path = folder / f"lockstep_{shipped.name}"
@@ -44,9 +43,8 @@ def lockstep_variant(shipped: Path, folder: Path, namespace: str) -> Path:
 
 @pytest.mark.process
 def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(graph, tmp_path):
-    """In params files keyed by bare node names (robot_sim:) a namespaced node finds nothing, as rcl
-    matches full names; so the namespace here is the root's, and /arm1 is the many-robots benchmark's."""
-    path = lockstep_variant(CONTAINERS / "example1.yaml", tmp_path, "")
+    """The shipped file's params files are keyed by bare node names, so its nodes stay in the root namespace."""
+    path = lockstep_variant(CONTAINERS / "example1.yaml", tmp_path)
     example = dataclasses.replace(EXAMPLES["example1_saturated"], cycles=CYCLES)
     expected = run_in_core(example, enforce_limits=True)
     states: dict[int, np.ndarray] = {}
