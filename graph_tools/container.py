@@ -48,6 +48,7 @@ from graph_tools.views.live_view import LiveViewNode
 from joint_controllers.lqr_node import LqrControllerNode
 from joint_controllers.trajectory_server import TrajectoryServerNode
 from kinematic_controller.node import KinematicControllerNode
+from path_planning.node import PathPlannerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.node_support import load_yaml_file, params_file_problem
 from ros_adapters.spinning import spin_nodes
@@ -63,6 +64,7 @@ NODE_CLASSES: dict[str, Callable[..., Node]] = {
     "kinematic_controller": KinematicControllerNode,
     "lqr_controller": LqrControllerNode,
     "joint_trajectory_controller": TrajectoryServerNode,
+    "path_planner": PathPlannerNode,
     "constant_pose_publisher": ConstantPosePublisherNode,
     "circle_publisher": CirclePublisherNode,
     "lemniscate_publisher": LemniscatePublisherNode,
