@@ -237,8 +237,11 @@ def run(
         rows += mode_rows
         targets.append(target(f"robots at 100 Hz, {mode}", best, 16 if mode == "processes" else 32, "", False))
         if mode == "container":
-            passed = [row for row in mode_rows if row["passed"]] or mode_rows
-            rss = max(row.get("rss_per_robot_mb", float("inf")) for row in passed)
+            # at the largest N that passed (the N = 32 when met), else at the largest N run
+            largest = max(
+                (row for row in mode_rows if row["passed"]), key=lambda row: row["robots"], default=mode_rows[-1]
+            )
+            rss = largest.get("rss_per_robot_mb", float("inf"))
             targets.append(target("RSS per robot in the container", rss, 60.0, "MB", True))
     return {
         "title": "many_robots (KR5 + controller + lemniscate per namespace, 100 Hz)",
