@@ -75,6 +75,7 @@ from ros_adapters.node_support import (
     load_robot,
     run_node,
 )
+from ros_adapters.realtime import apply_realtime_options, check_realtime_options
 from ros_adapters.wrench import wrench_vector
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
@@ -139,6 +140,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         self.init_servo_inputs()
         self.diagnostics = Diagnostics(self, self.report)
         self.get_logger().info(f"{self.controller!r}; {'lockstep (sim time)' if self.exact_sync else 'wall time'}")
+        apply_realtime_options(self, self.parameter_values)
 
     def more_parameters(self, values: dict[str, Any]) -> list[ParameterSpec]:
         """<name>.* for each task of the stack; F's parameters default to the global ones."""
@@ -146,6 +148,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
 
     def configure(self, values: dict[str, Any]) -> None:
         """Build the whole configuration in locals; swap it in only when every part is accepted."""
+        check_realtime_options(values)
         robot = self.robot if hasattr(self, "robot") else load_robot(values)
         stack = task_settings(values)
         end_effector_frame = values["end_effector_frame"] or robot.default_end_effector

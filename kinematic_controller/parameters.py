@@ -10,6 +10,7 @@ from control_core.control.configuration import CONTROL_FUNCTIONS, TASK_TYPES, TA
 from control_core.control.control_law import DEFAULT_DAMPING
 from kinematic_controller.force_parameters import FORCE_PARAMETERS
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.realtime import REALTIME_PARAMETERS
 from ros_adapters.schema import NodeSchema, Topic
 
 KINEMATIC_PARAMETERS = ROBOT_PARAMETERS + (
@@ -155,6 +156,7 @@ KINEMATIC_PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "scale.joint", 0.5, "Unitless joint jogs: the joint speed of 1 [rad/s or m/s].", minimum=0.0, maximum=100.0
     ),
+    *REALTIME_PARAMETERS,
 )
 PARAMETERS = KINEMATIC_PARAMETERS + FORCE_PARAMETERS
 
