@@ -1,5 +1,6 @@
-"""Force control through the graph (robot_sim in lockstep, kinematic_controller, a test publisher of
-wrench messages standing in for the wrist sensor until the sim has one)."""
+"""Force control through the graph (robot_sim in lockstep with its own wrist sensor off,
+kinematic_controller, a test publisher of wrench messages standing in for the sensor, so the
+wrench is exactly the one the closed form assumes)."""
 
 from __future__ import annotations
 
@@ -82,7 +83,9 @@ def start(graph, **controller):
     reference = PoseReference(placement.translation.copy(), placement.rotation.copy())
     target.publish(pose_stamped(reference, 0, "base_link"))
     graph.spin_until(lambda: node.source == "target_pose", 10, "the target pose")
-    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    sim = graph.add(
+        RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist(), wrench_sensor=False
+    )
     return node, sim, sensor, float(placement.translation[0])
 
 
@@ -233,7 +236,9 @@ def test_hybrid_press_and_slide_through_the_graph_equals_the_core_loop(graph):
     graph.spin_until(lambda: force_reference.get_subscription_count() > 0, 10, "the wrench_reference subscription")
     force_reference.publish(wrench_stamped(np.array([0, 0, 10.0, 0, 0, 0]), "base_link", 0))
     graph.spin_until(lambda: node.desired_wrench is not None, 10, "the wrench reference")
-    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    sim = graph.add(
+        RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist(), wrench_sensor=False
+    )
     graph.spin_until(lambda: len(sensor.history) >= cycles, 60, f"{cycles} lockstep states")
     through_graph = np.array(sensor.history[:cycles])
     np.testing.assert_allclose(through_graph[:, :4], core[:, :4], atol=1e-12)
@@ -276,7 +281,9 @@ def test_impedance_on_the_effort_interface_rests_where_the_spring_balances_f_ref
     target.publish(pose_stamped(PoseReference(placement.translation.copy(), placement.rotation.copy()), 0, "base_link"))
     force_reference.publish(wrench_stamped(np.array([20.0, 0, 0, 0, 0, 0]), "base_link", 0))
     graph.spin_until(lambda: node.source == "target_pose" and node.desired_wrench is not None, 10, "the inputs")
-    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    sim = graph.add(
+        RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist(), wrench_sensor=False
+    )
     graph.spin_until(lambda: sim.sim.steps >= 400, 60, "400 lockstep steps")
     start = placement.translation.copy()
     kinematics.update(sim.sim.q)
