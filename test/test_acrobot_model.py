@@ -7,10 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import PoseStamped
 
+from control_core.inverse_kinematics import InverseKinematics
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
-from control_core.simulation.simulator import Interface, SimulatedRobot
+from control_core.references.pose_reference import PoseReference
+from control_core.simulation.simulator import CommandRejected, Interface, SimulatedRobot
+from robot_sim.node import RobotSimNode
 
 G_ACC = 9.81
 
@@ -95,3 +99,51 @@ def test_the_sim_applies_no_torque_at_the_passive_joint_and_counts_the_command()
     assert sim.passive_torque_commands == 1 and sim.counters[Interface.EFFORT].clamped == 1
     sim.set_effort_command([0.0, -3.0])  # nothing asked of the shoulder: nothing counted
     assert sim.passive_torque_commands == 1 and sim.counters[Interface.EFFORT].clamped == 1
+
+
+def passive_sim(name: str = "acrobot_spong") -> SimulatedRobot:
+    robot = RobotModel.shipped(name)
+    return SimulatedRobot(
+        robot,
+        0.001,
+        initial_positions=[-np.pi / 2 + 0.3, 0.2],
+        dynamics=RigidBodyDynamics(robot, substeps=1),
+        inverse_kinematics=InverseKinematics(robot, robot.default_end_effector, position_only=True),
+    )
+
+
+@pytest.mark.parametrize("name", sorted(PARAMETERS))
+def test_kinematic_interfaces_refuse_every_command_on_a_robot_with_a_passive_joint(name):
+    sim = passive_sim(name)
+    start = sim.q.copy()
+    commands = {
+        Interface.VELOCITY: lambda: sim.set_velocity_command([1.0, 1.0]),
+        Interface.POSITION: lambda: sim.set_position_command([0.0, 0.0]),
+        Interface.POSE: lambda: sim.set_pose_command(PoseReference(np.array([0.0, 1.0, 0.0]), np.eye(3))),
+    }
+    for interface, command in commands.items():
+        with pytest.raises(CommandRejected) as refusal:
+            command()
+        reason = str(refusal.value)
+        assert "\n" not in reason and "joint_1 is passive" in reason and "effort_commands" in reason, reason
+        assert sim.counters[interface].rejected == 1 and sim.counters[interface].accepted == 0
+        for _ in range(100):
+            sim.step()
+        np.testing.assert_array_equal(sim.q, start, err_msg=f"{interface.value} moved the robot")
+    # the effort interface still works: no torque at the shoulder, which swings under gravity
+    sim.set_effort_command([0.0, 0.0])
+    for _ in range(100):
+        sim.step()
+    assert sim.counters[Interface.EFFORT].accepted == 1 and sim.q[0] < start[0] - 1e-3, f"q = {sim.q}"
+
+
+def test_robot_sim_refuses_kinematic_commands_on_the_acrobot_and_counts_them_in_diagnostics(graph):
+    node = graph.add(RobotSimNode, robot="acrobot_spong", mode="lockstep", dt=0.001)
+    node.on_command(Interface.VELOCITY, node.sim.set_velocity_command, [0.5, 0.5])
+    node.on_command(Interface.POSITION, node.sim.set_position_command, [0.0, 0.0])
+    node.on_pose_command(PoseStamped())
+    _, message, values = node.report()
+    assert values["rejected_commands"] == 3 and values["steps"] == 0, values
+    assert values["velocity_commands"] == "0 accepted, 1 rejected, 0 clamped", values
+    assert values["last_rejection"].startswith("pose: pose command refused: joint joint_1 is passive"), values
+    assert "3 commands rejected" in message and node.internal_errors.count == 0

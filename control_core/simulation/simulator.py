@@ -15,7 +15,11 @@ Limits: positions stay within [lower, upper], velocities within the velocity lim
 torques within the effort limits; every clamped command is counted.
 Passive joints (effort limit 0 in the URDF, `RobotModel.actuated` False): the effort interface
 applies no torque there; an effort command asking for one is clamped to zero there and counted
-in `passive_torque_commands` (besides `clamped`).
+in `passive_torque_commands` (besides `clamped`). A joint with no motor cannot follow a
+kinematic command either, so on such a robot the ideal velocity, position and pose interfaces
+refuse every command (`CommandRejected`, counted as rejected, naming the joints and pointing to
+the effort interface); with `drives` they are torque loops, which apply none at a passive joint,
+and are taken. Until its first command the robot holds its start (the brake a real one has).
 
 The watchdog: velocity and effort commands are rates and torques held by zero-order hold, so
 a stream that goes quiet must stop the robot (`expire`); position and pose commands are
@@ -118,6 +122,16 @@ def checked_vector(values: object, size: int, what: str) -> np.ndarray:
     return vector
 
 
+def _kinematic_refusal(robot: RobotModel, drives: CascadedDrives | None) -> str:
+    """Why velocity, position and pose commands are refused on this robot, or '': the ideal
+    interfaces set q or qdot of every joint, which a joint with no motor cannot follow."""
+    if drives is not None or not robot.passive_joints:
+        return ""
+    passive = robot.passive_joints
+    joints = f"joint {passive[0]} is" if len(passive) == 1 else f"joints {', '.join(passive)} are"
+    return f"{joints} passive (no motor) and cannot follow it; drive this robot with effort_commands"
+
+
 def _effort_refusal(robot: RobotModel, dynamics: RigidBodyDynamics | None, q: np.ndarray) -> str:
     """Why the rigid-body dynamics cannot be integrated for this model, or '': a joint that moves
     no inertia (a URDF without <inertial>, and no rotor inertia) has H_jj = 0, and qdd = H^-1 tau
@@ -185,6 +199,8 @@ class SimulatedRobot:
         self.effort_refusal = _effort_refusal(robot, dynamics, self.q)
         if drives is not None and self.effort_refusal:
             raise ValueError(f"lower-level control (the drives) integrates the dynamics, but {self.effort_refusal}")
+        #: Why velocity, position and pose commands are refused on this robot ('' when they are taken).
+        self.kinematic_refusal = _kinematic_refusal(robot, drives)
         self.velocity = np.zeros(robot.nq)
         self.effort = np.zeros(robot.nq)
         self.steps = 0
@@ -220,12 +236,18 @@ class SimulatedRobot:
 
     # Commands ----------------------------------------------------------------------------
     def _take(self, interface: Interface, values: object, what: str) -> np.ndarray:
+        if self.kinematic_refusal and interface is not Interface.EFFORT:
+            self._refuse_kinematic(interface, what)
         try:
             command = checked_vector(values, self.robot.nq, what)
         except CommandRejected:
             self.counters[interface].rejected += 1
             raise
         return command
+
+    def _refuse_kinematic(self, interface: Interface, what: str) -> None:
+        self.counters[interface].rejected += 1
+        raise CommandRejected(f"{what} refused: {self.kinematic_refusal}")
 
     def _clamped(self, interface: Interface, command: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """command within [lower, upper]; a command that needed clamping is counted."""
@@ -289,6 +311,8 @@ class SimulatedRobot:
         Returns the joint target; an unreachable pose raises `CommandRejected` with the
         solver's reason and the robot keeps doing what it did.
         """
+        if self.kinematic_refusal:
+            self._refuse_kinematic(Interface.POSE, "pose command")
         if self.inverse_kinematics is None:
             self.counters[Interface.POSE].rejected += 1
             raise CommandRejected("this sim has no inverse kinematics: pose commands need one")
