@@ -85,6 +85,26 @@ def test_live_view_moves_the_robot_and_the_target_with_the_topics(graph):
     assert len(view.scene.end_effector_path.points) == 3  # one per state
 
 
+def test_live_view_draws_the_acrobot_from_joint_states(graph):
+    """acrobot_spong's upper link and tip follow joint_states to pinocchio's forward kinematics."""
+    acrobot = RobotModel.shipped("acrobot_spong")
+    view = graph.add(LiveViewNode, serve=False, rate=50.0, robot="acrobot_spong")
+    probe = Probe(graph)
+    graph.spin_until(lambda: probe.connected(view), 10, "live_view to subscribe")
+    data = acrobot.model.createData()
+    geometry_data = pin.GeometryData(view.scene.visual_model)
+    for q in (np.array([-np.pi / 2, 0.0]), np.array([0.4, -1.1])):  # hanging, then swung
+        updates = view.updates
+        probe.publish_state(q, acrobot.joint_names)
+        graph.spin_until(lambda: view.updates > updates, 5, "a scene update after joint_states")  # noqa: B023
+        pin.forwardKinematics(acrobot.model, data, q)
+        pin.updateGeometryPlacements(acrobot.model, data, view.scene.visual_model, geometry_data)
+        for visual in ("link_1_0", "link_2_1"):
+            expected = geometry_data.oMg[view.scene.visual_model.getGeometryId(visual)].homogeneous
+            drawn = view.scene.recorder.transform(f"meshcat/robot/visuals/{visual}")
+            assert np.allclose(drawn, expected, atol=1e-9), f"{visual} at q = {q}"
+
+
 def test_live_view_refuses_bad_joint_states_and_keeps_the_robot(graph):
     view = graph.add(LiveViewNode, serve=False)
     probe = Probe(graph)

@@ -12,6 +12,7 @@ import pytest
 import umsgpack
 from browser import orange_pixels, screenshot
 from test_bag_and_plot import recorded_run  # noqa: F401 (the module fixture)
+from test_plot_run import write_joint_states
 
 from control_core.model import robots
 from control_core.model.robot_model import RobotModel
@@ -154,3 +155,27 @@ def test_chromium_draws_the_robot_of_the_exported_html(tmp_path):
     assert robot_count > 2000, f"expected the KR5's orange in > 2000 pixels, saw {robot_count}"
     assert empty_count < 300, f"expected next to no orange without the robot, saw {empty_count}"
     assert np.mean(np.any(with_robot != without, axis=2)) > 0.005
+
+
+def test_bag_view_draws_the_acrobot_of_a_recorded_swing(tmp_path, capsys):
+    """An acrobot_spong bag (joint_states only, no reference): the exported page's first and last frames
+    put the links where pinocchio's forward kinematics of the first and last recorded q does."""
+    robot = RobotModel.shipped("acrobot_spong")
+    times = np.arange(1.0, 2.0 + 1e-9, 0.1)  # stamps from 1 s (a zero stamp reads as unstamped)
+    q = np.column_stack([-np.pi / 2 + 1.5 * np.sin(3.0 * times), 2.0 * np.sin(5.0 * times)])
+    bag = tmp_path / "acrobot_bag"
+    write_joint_states(bag, times, q, names=robot.joint_names)
+    assert bag_view_module.main([str(bag), "--robot", "acrobot_spong", "--html", str(tmp_path / "acrobot.html")]) == 0
+    assert "wrote" in capsys.readouterr().out
+    clips = {
+        entry["path"]: entry["clip"] for entry in commands_of((tmp_path / "acrobot.html").read_text())[-1]["animations"]
+    }
+    scene = RobotScene(robot)
+    for visual in ("link_1_0", "link_2_1"):  # the upper link and the tip's mass
+        tracks = {t["name"]: t for t in clips[f"/meshcat/robot/visuals/{visual}"]["tracks"]}
+        keys = tracks[".position"]["keys"]
+        index = scene.visual_model.getGeometryId(visual)
+        for key, q_k in ((keys[0], q[0]), (keys[-1], q[-1])):
+            expected = geometry_placements(robot, scene, q_k)[index][:3, 3]
+            assert np.allclose(key["value"], expected, atol=1e-6), f"{visual}: {key['value']} != {expected}"
+    assert not np.allclose(keys[0]["value"], keys[-1]["value"], atol=0.1), "the tip did not move"
