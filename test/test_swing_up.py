@@ -18,9 +18,18 @@ UPRIGHT = np.array([np.pi / 2, 0.0])
 START_Q, START_QD = np.array([-np.pi / 2 + 0.1, -0.1]), np.array([0.0, 0.02])
 
 
-def swing_up_for(name: str, substeps: int = 1) -> SpongSwingUp:
+#: The point-mass acrobot's swing-up gains. With Drake's (k_e 5, k_p 50, k_d 5) its energy stalls
+#: 0.4-0.75 J above E*: the stiff elbow loop straightens the elbow (|q_2| < 1e-12), so u_e =
+#: -k_e (E - E*) qd_2 vanishes and the arm turns over the top for ever, never within the LQR's
+#: basin (at upright, a start of 0.1 rad/s on the shoulder alone already falls, for any Q tried
+#: and 20 or 100 N m). A softer elbow (k_p 10, k_d 1) keeps it moving while k_e 20 pumps.
+POINT_MASS_GAINS = {"k_e": 20.0, "k_p": 10.0, "k_d": 1.0}
+
+
+def swing_up_for(name: str, substeps: int = 1, **gains: float) -> SpongSwingUp:
     dynamics = RigidBodyDynamics(RobotModel.shipped(name), substeps=substeps)
-    return SpongSwingUp(dynamics, LqrRegulator(dynamics, UPRIGHT, [10.0, 10.0, 1.0, 1.0], 1.0, torque_limit=20.0))
+    balance = LqrRegulator(dynamics, UPRIGHT, [10.0, 10.0, 1.0, 1.0], 1.0, torque_limit=20.0)
+    return SpongSwingUp(dynamics, balance, **gains)
 
 
 def test_partial_feedback_linearization_makes_the_elbow_follow_y_and_the_energy_target_is_upright():
@@ -38,8 +47,9 @@ def test_partial_feedback_linearization_makes_the_elbow_follow_y_and_the_energy_
         np.testing.assert_allclose(qdd[1], -50.0 * wrapped - 5.0 * qd[1], rtol=1e-9, atol=1e-9)
 
 
-def test_acrobot_spong_swings_up_from_hanging_down_and_stays_balanced_for_10_s():
-    controller = swing_up_for("acrobot_spong")
+@pytest.mark.parametrize(("name", "gains"), [("acrobot_spong", {}), ("acrobot", POINT_MASS_GAINS)])
+def test_the_acrobots_swing_up_from_hanging_down_and_stay_balanced_for_10_s(name, gains):
+    controller = swing_up_for(name, **gains)
     dynamics = controller.dynamics
     sim = SimulatedRobot(dynamics.robot, 0.001, initial_positions=START_Q, dynamics=dynamics)
     sim.velocity = START_QD.copy()
@@ -57,7 +67,8 @@ def test_acrobot_spong_swings_up_from_hanging_down_and_stays_balanced_for_10_s()
             break
     assert held_from is not None and sim.time - held_from >= 10.0, f"|x - x*| at {sim.time} s is not below 1e-3"
     assert controller.mode == BALANCE and sim.passive_torque_commands == 0 and largest_torque <= 20.0
-    # measured (dt = 1 ms, one sub-step): within 1e-3 from 18.61 s, held to 28.61 s.
-    # The notes' point-mass acrobot is not in this test: no gain set tried catches it reliably
-    # (its S is nearly singular: the cost to go at 1.6 rad off upright is below that at 0.02 rad).
-    print(f"acrobot_spong: |x - x*| < 1e-3 from {held_from:.3f} s (first at {reached:.3f} s), held 10 s")
+    # measured (dt = 1 ms, one sub-step): acrobot_spong within 1e-3 from 18.612 s, the point-mass
+    # acrobot (POINT_MASS_GAINS) from 12.815 s; each held 10 s. The point-mass one is caught from
+    # this start, not from every start: of four others, from 24.3 and 37.4 s, and two not in 40 s
+    # (the cost-to-go switch hands over and back hundreds of times: its S has condition 5.7e5).
+    print(f"{name}: |x - x*| < 1e-3 from {held_from:.3f} s (first at {reached:.3f} s), held 10 s")
