@@ -18,6 +18,12 @@ take is refused input; any other exception in a cycle is a bug: logged with its 
 counted as `internal_errors` in /diagnostics (ERROR while the last cycle failed), and the
 robot is sent the step's stop command for that cycle (Output.stop: zero velocity, the
 measured q held, or the braking gravity-holding torque).
+
+The topics of every cycle go through ros_adapters.codecs, with no message objects:
+joint_states, reference and joint_reference come in on raw subscriptions, decoded from their
+CDR bytes (bytes that do not decode are refused input), and the commands and task_error go
+out as the bytes rclpy would send. A message object handed to one of these callbacks is
+serialized first, so it takes the same path.
 """
 
 from __future__ import annotations
@@ -44,15 +50,16 @@ from control_core.references.pose_reference import PoseReference
 from control_core.references.reference_buffer import ReferenceBuffer
 from control_core.time import seconds
 from kinematic_controller.parameters import PARAMETERS, SCHEMA, task_parameters
-from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import (
-    MessageRejected,
-    float_array,
-    joint_reference_samples,
-    pose_reference,
-    reference_samples,
-    time_ns,
+from ros_adapters.codecs import (
+    JOINT,
+    MULTI_DOF,
+    CodecError,
+    Float64MultiArrayPublisher,
+    JointStateDecoder,
+    TrajectoryDecoder,
 )
+from ros_adapters.joint_order import JointOrder
+from ros_adapters.messages import MessageRejected, float_array, joint_samples, pose_reference, pose_samples
 from ros_adapters.node_support import (
     ERROR,
     OK,
@@ -63,6 +70,7 @@ from ros_adapters.node_support import (
     ParameterSpec,
     load_robot,
     run_node,
+    wire_bytes,
 )
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
@@ -94,13 +102,19 @@ class KinematicControllerNode(ConfiguredNode):
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
         self.internal_errors = InternalErrors(self)
-        self.command_publisher = self.create_publisher(Float64MultiArray, f"{self.output_interface}_commands", 10)
-        self.error_publisher = self.create_publisher(Float64MultiArray, "task_error", 10)
+        self.command_publisher = Float64MultiArrayPublisher(
+            self.create_publisher(Float64MultiArray, f"{self.output_interface}_commands", 10)
+        )
+        self.error_publisher = Float64MultiArrayPublisher(self.create_publisher(Float64MultiArray, "task_error", 10))
+        self.state_decoder = JointStateDecoder()
+        self.reference_decoder = TrajectoryDecoder(MULTI_DOF)
+        self.joint_reference_decoder = TrajectoryDecoder(JOINT)
         # In wall time only the newest state matters (a backlog would be answered late);
         # in lockstep every state is one step and is answered once.
-        self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
-        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
-        self.create_subscription(JointTrajectory, "joint_reference", self.on_joint_reference, 10)
+        depth = 10 if self.exact_sync else 1
+        self.create_subscription(JointState, "joint_states", self.on_joint_states, depth, raw=True)
+        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10, raw=True)
+        self.create_subscription(JointTrajectory, "joint_reference", self.on_joint_reference, 10, raw=True)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
         self.manipulability_publisher = self.create_publisher(Float64MultiArray, "manipulability", 10)
         self.create_timer(
@@ -149,14 +163,20 @@ class KinematicControllerNode(ConfiguredNode):
         return None if self.last_cycle is None else self.last_cycle.task_value
 
     # Inputs ------------------------------------------------------------------------------
-    def on_joint_states(self, message: JointState) -> None:
+    def on_joint_states(self, message: bytes | JointState) -> None:
         try:
-            q = self.joint_order.positions(message)
-            qd = self.joint_order.velocities(message) if self.output_interface == "effort" else None
-        except MessageRejected as error:
+            state = self.state_decoder.decode(wire_bytes(message))
+            names = state.names
+            q = self.joint_order.read(names, state.position, "positions")
+            qd = (
+                self.joint_order.read(names, state.velocity, "velocities")
+                if self.output_interface == "effort"
+                else None
+            )
+        except (CodecError, MessageRejected) as error:
             self.refuse_input("joint_states", str(error))
             return
-        stamp = time_ns(message.header.stamp)
+        stamp = state.stamp.ns
         if self.exact_sync and self.last_answered_ns is not None:
             if stamp == self.last_answered_ns:
                 return  # the sim repeating a state it already has a command for
@@ -197,29 +217,33 @@ class KinematicControllerNode(ConfiguredNode):
         """True when the task is the joint task, which follows `joint_reference`."""
         return self.parameter_values["task"] == "joint" and not self.stack_settings
 
-    def on_joint_reference(self, message: JointTrajectory) -> None:
+    def on_joint_reference(self, message: bytes | JointTrajectory) -> None:
         try:
             if not self.joint_space:
                 raise MessageRejected("this controller's task is not the joint task (task:=joint)")
-            samples = joint_reference_samples(message, self.robot.joint_names)
-        except MessageRejected as error:
+            trajectory = self.joint_reference_decoder.decode(wire_bytes(message))
+            samples = joint_samples(
+                trajectory.stamp.ns, trajectory.joint_names, trajectory.points, self.robot.joint_names
+            )
+        except (CodecError, MessageRejected) as error:
             self.refuse_input(JOINT_REFERENCE, str(error))
             return
         self._take_samples(JOINT_REFERENCE, samples)
 
-    def on_reference(self, message: MultiDOFJointTrajectory) -> None:
+    def on_reference(self, message: bytes | MultiDOFJointTrajectory) -> None:
         try:
             if self.joint_space:
                 raise MessageRejected("the joint task follows joint_reference, not a pose reference")
-            if message.joint_names and list(message.joint_names) != [self.end_effector_frame]:
+            trajectory = self.reference_decoder.decode(wire_bytes(message))
+            if trajectory.joint_names and list(trajectory.joint_names) != [self.end_effector_frame]:
                 raise MessageRejected(
-                    f"it is for frame(s) {list(message.joint_names)}, this controller drives "
+                    f"it is for frame(s) {list(trajectory.joint_names)}, this controller drives "
                     f"'{self.end_effector_frame}'"
                 )
-            if message.header.frame_id not in ("", self.base_frame):
-                raise MessageRejected(f"frame_id '{message.header.frame_id}' is not '{self.base_frame}'")
-            samples = reference_samples(message)
-        except MessageRejected as error:
+            if trajectory.frame_id not in ("", self.base_frame):
+                raise MessageRejected(f"frame_id '{trajectory.frame_id}' is not '{self.base_frame}'")
+            samples = pose_samples(trajectory.stamp.ns, trajectory.points)
+        except (CodecError, MessageRejected) as error:
             self.refuse_input(REFERENCE, str(error))
             return
         self._take_samples(REFERENCE, samples)
@@ -268,7 +292,7 @@ class KinematicControllerNode(ConfiguredNode):
             return
         self.internal_errors.cleared()
         self._answered(stamp, result.command)
-        self.error_publisher.publish(float_array(result.task_value, ",".join(self.law.task.component_names)))
+        self.error_publisher.publish(result.task_value, ",".join(self.law.task.component_names))
         self._log_transitions(self.last_cycle, result, stamp)
         self.last_cycle = result
         self.cycles += 1
@@ -280,7 +304,7 @@ class KinematicControllerNode(ConfiguredNode):
             self.references.drop_before(stamp)
         else:  # keep the sample in use: a stalled stream holds its last reference
             self.references.drop_older_than_latest_at(stamp)
-        self.command_publisher.publish(float_array(command))
+        self.command_publisher.publish(command)
 
     def _stop_command(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
         """The step's stop (Output.stop); if even that fails, zero velocity or effort, q on position."""

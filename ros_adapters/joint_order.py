@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from sensor_msgs.msg import JointState
 
@@ -20,13 +22,14 @@ class JointOrder:
         self._cache: tuple[tuple[str, ...], np.ndarray] | None = None
 
     def positions(self, message: JointState) -> np.ndarray:
-        return self._read(message, message.position, "positions")
+        return self.read(tuple(message.name), message.position, "positions")
 
     def velocities(self, message: JointState) -> np.ndarray:
-        return self._read(message, message.velocity, "velocities")
+        return self.read(tuple(message.name), message.velocity, "velocities")
 
-    def _read(self, message: JointState, values: object, what: str) -> np.ndarray:
-        names = tuple(message.name)
+    def read(self, names: tuple[str, ...], values: Sequence[float], what: str) -> np.ndarray:
+        """The model's joints of `values`, one per name of the message (a JointState's, or the
+        numbers ros_adapters.codecs decodes from its bytes); `what` names them in a refusal."""
         if len(values) != len(names):
             raise MessageRejected(f"joint_states has {len(names)} names and {len(values)} {what}")
         if self._cache is None or self._cache[0] != names:

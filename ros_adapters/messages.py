@@ -1,5 +1,8 @@
 """Conversions between ROS messages and the core's numpy types, in one place.
 
+The hot topics' conversions take and give the numbers ros_adapters.codecs reads from and
+writes to CDR bytes (`pose_samples`, `joint_samples`, `reference_point_numbers`,
+`joint_point_numbers`); the message forms call them, so both check and refuse alike.
 No rclpy here: message classes only, so the conversions are unit-tested like the core.
 """
 
@@ -23,9 +26,13 @@ from trajectory_msgs.msg import (
 from control_core.references.joint_reference import JointReference
 from control_core.references.pose_reference import PoseReference
 from control_core.time import nanoseconds
+from ros_adapters.codecs import JointPoint, MultiDOFPoint, Stamp
+from ros_adapters.codecs.trajectories import TRANSFORM_WIDTH, TWIST_WIDTH
 
 #: How far from 1 a quaternion's norm may be before it is refused rather than normalized.
 QUATERNION_NORM_TOLERANCE = 1e-3
+_NO_TWIST = np.zeros(TWIST_WIDTH)  # a point's missing velocity or acceleration
+_NO_VALUES = np.zeros(0)
 
 
 class MessageRejected(ValueError):
@@ -114,6 +121,16 @@ def reference_point(reference: PoseReference, time_from_start_ns: int = 0) -> Mu
     )
 
 
+def reference_point_numbers(reference: PoseReference, time_from_start_ns: int = 0) -> MultiDOFPoint:
+    """`reference_point`'s numbers, as ros_adapters.codecs writes them: the same float64 values."""
+    return MultiDOFPoint(
+        np.concatenate((reference.position, _quaternion_coefficients(reference.rotation))).reshape(1, TRANSFORM_WIDTH),
+        np.concatenate((reference.linear_velocity, reference.angular_velocity)).reshape(1, TWIST_WIDTH),
+        np.concatenate((reference.linear_acceleration, reference.angular_acceleration)).reshape(1, TWIST_WIDTH),
+        Stamp.from_ns(time_from_start_ns),
+    )
+
+
 def _duration(ns: int) -> Duration:
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
@@ -142,30 +159,60 @@ def reference_points_message(
 
 
 def reference_samples(message: MultiDOFJointTrajectory) -> list[tuple[int, PoseReference]]:
-    """(time [ns], sample) of every point: header.stamp + time_from_start.
+    """(time [ns], sample) of every point: header.stamp + time_from_start (`pose_samples` of the message's numbers).
+
+    Any object with the message's fields will do (rclpy's message, rosbags' from a bag).
+    """
+    points = tuple(
+        MultiDOFPoint(
+            _records([_transform_numbers(transform) for transform in point.transforms[:1]], TRANSFORM_WIDTH),
+            _records([_twist_numbers(twist) for twist in point.velocities[:1]], TWIST_WIDTH),
+            _records([_twist_numbers(twist) for twist in point.accelerations[:1]], TWIST_WIDTH),
+            Stamp(point.time_from_start.sec, point.time_from_start.nanosec),
+        )
+        for point in message.points
+    )
+    return pose_samples(time_ns(message.header.stamp), points)
+
+
+def _transform_numbers(transform: Transform) -> list[float]:
+    translation, rotation = transform.translation, transform.rotation
+    return [translation.x, translation.y, translation.z, rotation.x, rotation.y, rotation.z, rotation.w]
+
+
+def _twist_numbers(twist: Twist) -> list[float]:
+    linear, angular = twist.linear, twist.angular
+    return [linear.x, linear.y, linear.z, angular.x, angular.y, angular.z]
+
+
+def _records(rows: list[list[float]], width: int) -> np.ndarray:
+    return np.array(rows, dtype=float).reshape(len(rows), width)
+
+
+def pose_samples(stamp_ns: int, points: Sequence[MultiDOFPoint]) -> list[tuple[int, PoseReference]]:
+    """(time [ns], sample) of every point, at stamp_ns + time_from_start: a `reference`'s numbers
+    (as ros_adapters.codecs decodes them from its bytes, or `reference_samples` reads them from a message).
 
     Only the first transform of each point is read (one frame per reference stream); a
     point without velocities or accelerations has zero ones.
     """
-    if not message.points:
+    if not points:
         raise MessageRejected("the reference has no points")
-    stamp = time_ns(message.header.stamp)
     samples = []
-    for index, point in enumerate(message.points):
-        if not point.transforms:
+    for index, (transforms, velocities, accelerations, time_from_start) in enumerate(points):
+        if not len(transforms):
             raise MessageRejected(f"reference point {index} has no transform")
-        translation, rotation = point.transforms[0].translation, point.transforms[0].rotation
-        numbers = [translation.x, translation.y, translation.z, rotation.x, rotation.y, rotation.z, rotation.w]
-        for twists in (point.velocities, point.accelerations):
-            if twists:
-                linear, angular = twists[0].linear, twists[0].angular
-                numbers += [linear.x, linear.y, linear.z, angular.x, angular.y, angular.z]
-            else:
-                numbers += [0.0] * 6
-        values = _finite(np.array(numbers), f"reference point {index}")
+        values = np.concatenate(
+            (
+                transforms[0],
+                velocities[0] if len(velocities) else _NO_TWIST,
+                accelerations[0] if len(accelerations) else _NO_TWIST,
+            )
+        )
+        _finite(values, f"reference point {index}")
         samples.append(
             (
-                stamp + time_ns(point.time_from_start),
+                stamp_ns + time_from_start.ns,
                 PoseReference(
                     values[0:3], _unit_rotation(values[3:7]), values[7:10], values[10:13], values[13:16], values[16:19]
                 ),
@@ -230,27 +277,49 @@ def joint_reference_points_message(
     return message
 
 
-def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) -> list[tuple[int, JointReference]]:
-    """(time [ns], sample in the order `joint_names`) of every point: header.stamp + time_from_start.
+def joint_point_numbers(sample: JointReference, time_from_start_ns: int = 0) -> JointPoint:
+    """A `joint_reference_points_message` point's numbers, as ros_adapters.codecs writes them (no effort)."""
+    return JointPoint(
+        sample.positions, sample.velocities, sample.accelerations, _NO_VALUES, Stamp.from_ns(time_from_start_ns)
+    )
 
-    The message may name the joints in any order and carry others; missing velocities or
-    accelerations are zero.
+
+def joint_reference_samples(message: JointTrajectory, joint_names: list[str]) -> list[tuple[int, JointReference]]:
+    """(time [ns], sample in the order `joint_names`) of every point (`joint_samples` of the message's numbers)."""
+    points = tuple(
+        JointPoint(
+            point.positions,
+            point.velocities,
+            point.accelerations,
+            point.effort,
+            Stamp(point.time_from_start.sec, point.time_from_start.nanosec),
+        )
+        for point in message.points
+    )
+    return joint_samples(time_ns(message.header.stamp), tuple(message.joint_names), points, joint_names)
+
+
+def joint_samples(
+    stamp_ns: int, names: Sequence[str], points: Sequence[JointPoint], joint_names: list[str]
+) -> list[tuple[int, JointReference]]:
+    """(time [ns], sample in the order `joint_names`) of every point: stamp_ns + time_from_start.
+
+    `names` are the message's joint_names: the joints in any order, others among them; missing
+    velocities or accelerations are zero.
     """
-    if not message.points:
+    if not points:
         raise MessageRejected("the joint reference has no points")
-    order = joint_indices(message.joint_names, joint_names, "the joint reference")
-    stamp = time_ns(message.header.stamp)
+    order = joint_indices(names, joint_names, "the joint reference")
     samples = []
-    for number, point in enumerate(message.points):
+    for number, point in enumerate(points):
         vectors = []
-        for field in ("positions", "velocities", "accelerations"):
-            values = getattr(point, field)
+        for field, values in zip(("positions", "velocities", "accelerations"), point[:3], strict=True):
             if len(values) == 0 and field != "positions":
                 vectors.append(np.zeros(len(joint_names)))
                 continue
-            if len(values) != len(message.joint_names):
-                named = len(set(message.joint_names))
+            if len(values) != len(names):
+                named = len(set(names))
                 raise MessageRejected(f"joint reference point {number} has {len(values)} {field} for {named} joints")
             vectors.append(_finite(np.asarray(values, dtype=float)[order], f"joint reference point {number}'s {field}"))
-        samples.append((stamp + time_ns(point.time_from_start), JointReference(*vectors)))
+        samples.append((stamp_ns + point.time_from_start.ns, JointReference(*vectors)))
     return samples

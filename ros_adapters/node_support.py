@@ -32,6 +32,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 
 from control_core.model.robot_model import RobotModel, RobotModelError
 from ros_adapters.node_logging import RefusalWarnings
@@ -239,6 +240,12 @@ class ConfiguredNode(Node):
         for change in changes:
             self.get_logger().info(change)
         return SetParametersResult(successful=True)
+
+
+def wire_bytes(message: Any) -> bytes:
+    """What a raw subscription hands its callback: its bytes as they are, a message object
+    (a test's, or a user's code calling the callback) serialized, so both take one path."""
+    return message if isinstance(message, bytes) else serialize_message(message)
 
 
 class InternalErrors:

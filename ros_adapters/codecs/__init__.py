@@ -11,6 +11,7 @@ from ros_adapters.codecs.clock import decode_clock, encode_clock
 from ros_adapters.codecs.float_array import (
     Dimension,
     Float64MultiArrayEncoder,
+    Float64MultiArrayPublisher,
     Float64MultiArrayValues,
     decode_float64_multi_array,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "CodecError",
     "Dimension",
     "Float64MultiArrayEncoder",
+    "Float64MultiArrayPublisher",
     "Float64MultiArrayValues",
     "JointPoint",
     "JointStateDecoder",

@@ -7,7 +7,7 @@ and manipulability (one labelled dimension) carry this layout.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -82,3 +82,26 @@ class Float64MultiArrayEncoder:
             self._lay_out(len(data))
         self._data[:] = data
         return bytes(self._writer.buffer)
+
+
+class Float64MultiArrayPublisher:
+    """Publishes float arrays as Float64MultiArray bytes through an rclpy publisher of that type.
+
+    The layout is `ros_adapters.messages.float_array`'s: none without a label (the command
+    topics), one dimension of the array's length named `label` otherwise; the bytes are the
+    ones rclpy would send for that message.
+    """
+
+    def __init__(self, publisher: Any) -> None:
+        self.publisher = publisher
+        self._layout: tuple[str, int] | None = None
+
+    def publish(self, values: np.ndarray, label: str = "") -> None:
+        layout = (label, len(values))
+        if layout != self._layout:  # a new label or length: laid out again (once per change)
+            self._encoder = Float64MultiArrayEncoder.labelled(*layout) if label else Float64MultiArrayEncoder()
+            self._layout = layout
+        self.publisher.publish(self._encoder.encode(values))
+
+    def get_subscription_count(self) -> int:
+        return self.publisher.get_subscription_count()
