@@ -15,7 +15,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from control_core.references.joint_reference import JointReference
 from control_core.references.trajectories import JointTrajectory as JointTrajectoryCurve
-from ros_adapters.messages import joint_reference_points_message
+from ros_adapters.codecs import JOINT, Stamp
+from ros_adapters.messages import joint_point_numbers
 from ros_adapters.node_support import load_robot, run_node
 from task_publishers.parameters import JOINT_TRAJECTORY, JOINT_TRAJECTORY_PARAMETERS
 from task_publishers.reference_publisher import ReferencePublisherNode, timed_waypoints, vectors
@@ -37,8 +38,10 @@ class JointTrajectoryPublisherNode(ReferencePublisherNode):
         trajectory = JointTrajectoryCurve(timed_waypoints(values["times"], {"positions": configurations}, note))
         self.robot, self.trajectory = robot, trajectory
 
-    def message(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> JointTrajectory:
-        return joint_reference_points_message(samples, stamp_ns, self.robot.joint_names)
+    def encode(self, samples: list[tuple[int, JointReference]], stamp_ns: int) -> bytes:
+        """The bytes of `joint_reference_points_message(samples, stamp_ns, the robot's joint names)`."""
+        encoder = self.encoder(JOINT, self.robot.joint_names, "")
+        return encoder.encode(Stamp.from_ns(stamp_ns), [joint_point_numbers(s, offset) for offset, s in samples])
 
 
 def main(args: list[str] | None = None) -> int:

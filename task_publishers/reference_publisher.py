@@ -21,6 +21,9 @@ trajectory) starts a new message at the next tick, whose samples replace the one
 before (the controller keeps the last sample of each time; it may already have used that
 tick's earlier one). In wall time N is ignored: timer ticks are not evenly spaced, and the
 controller takes the latest sample anyway.
+
+The reference goes out as the CDR bytes rclpy would send for its message
+(ros_adapters.codecs), and `/clock` comes in on a raw subscription: no message objects per tick.
 """
 
 from __future__ import annotations
@@ -35,8 +38,9 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Trajectory, rotation_with_z_along
 from control_core.time import seconds
-from ros_adapters.messages import reference_points_message, time_ns
-from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec
+from ros_adapters.codecs import MULTI_DOF, CodecError, Stamp, TrajectoryEncoder, TrajectoryLayout, decode_clock
+from ros_adapters.messages import reference_point_numbers
+from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, wire_bytes
 from task_publishers.parameters import COMMON_PARAMETERS
 
 
@@ -80,7 +84,7 @@ def vector(values: list[float], name: str, size: int = 3) -> np.ndarray:
 
 class ReferencePublisherNode(ConfiguredNode):
     """Subclasses set `self.trajectory` in `configure` (or later, then call `publish_pending`);
-    a joint-space stream also overrides `topic`, `message_type` and `message`."""
+    a joint-space stream also overrides `topic`, `message_type` and `encode`."""
 
     topic = "reference"
     message_type = MultiDOFJointTrajectory
@@ -96,14 +100,20 @@ class ReferencePublisherNode(ConfiguredNode):
         self.tick_period_ns: int | None = None  # the spacing of the last two distinct /clock ticks
         self.covered: frozenset[int] = frozenset()  # the tick times the last message carried
         self.covered_trajectory: Trajectory | None = None  # the trajectory it carried them of
+        self._encoder: TrajectoryEncoder | None = None
+        self._encoder_header: tuple[TrajectoryLayout, tuple[str, ...], str] | None = None
         if self.get_parameter("use_sim_time").value:
-            self.create_subscription(Clock, "/clock", self.on_clock, 10)
+            self.create_subscription(Clock, "/clock", self.on_clock, 10, raw=True)
         else:
             self.create_timer(1.0 / self.parameter_values["publish_rate"], self.on_timer)
         self.diagnostics = Diagnostics(self, self.report)
 
-    def on_clock(self, message: Clock) -> None:
-        stamp_ns = time_ns(message.clock)
+    def on_clock(self, message: bytes | Clock) -> None:
+        try:
+            stamp_ns = decode_clock(wire_bytes(message)).ns
+        except CodecError as error:
+            self.refuse_input("/clock", str(error))
+            return
         previous, self.last_tick_ns = self.last_tick_ns, stamp_ns
         if previous is not None and stamp_ns > previous:
             self.tick_period_ns = stamp_ns - previous
@@ -124,15 +134,25 @@ class ReferencePublisherNode(ConfiguredNode):
         period = self.tick_period_ns
         offsets = [k * period for k in range(points)] if period and points > 1 else [0]
         samples = [(offset, self.trajectory.sample(seconds(stamp_ns + offset - self.origin_ns))) for offset in offsets]
-        self.publisher.publish(self.message(samples, stamp_ns))
+        self.publisher.publish(self.encode(samples, stamp_ns))
         self.covered = frozenset(stamp_ns + offset for offset in offsets)
         self.covered_trajectory = self.trajectory
         self.published += 1
 
-    def message(self, samples: list[tuple[int, PoseReference]], stamp_ns: int) -> MultiDOFJointTrajectory:
-        """The message of samples (time_from_start [ns], sample) after stamp_ns."""
+    def encode(self, samples: list[tuple[int, PoseReference]], stamp_ns: int) -> bytes:
+        """The bytes of `reference_points_message(samples, stamp_ns, frame_id, end_effector_frame)`:
+        samples (time_from_start [ns], sample) after stamp_ns."""
         values = self.parameter_values
-        return reference_points_message(samples, stamp_ns, values["frame_id"], values["end_effector_frame"])
+        frame = values["end_effector_frame"]
+        encoder = self.encoder(MULTI_DOF, [frame] if frame else [], values["frame_id"])
+        return encoder.encode(Stamp.from_ns(stamp_ns), [reference_point_numbers(s, offset) for offset, s in samples])
+
+    def encoder(self, layout: TrajectoryLayout, joint_names: list[str], frame_id: str) -> TrajectoryEncoder:
+        """The encoder of this header, made again when a live parameter change gives a new one."""
+        header = (layout, tuple(joint_names), frame_id)
+        if header != self._encoder_header:
+            self._encoder, self._encoder_header = TrajectoryEncoder(layout, joint_names, frame_id), header
+        return self._encoder
 
     def publish_pending(self) -> None:
         """Publish the sample a tick asked for before the trajectory was known."""

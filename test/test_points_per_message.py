@@ -8,7 +8,7 @@ import pytest
 from graph import parameters
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
@@ -37,14 +37,14 @@ def ticks(start_ns: int, period_ns: int, count: int, repeat_every: int = 0) -> l
 
 
 def published(graph, node_class, stamps, **values):
-    """Feed the /clock stamps to a publisher on sim time; the messages it sent, through serialization."""
+    """Feed the /clock stamps to a publisher on sim time; the messages it sent, read from its bytes by rclpy."""
     node = node_class(context=graph.context, parameter_overrides=parameters(use_sim_time=True, **values))
     graph.nodes.append(node)
     sent = []
     node.publisher.publish = sent.append
     for stamp in stamps:
         node.on_clock(Clock(clock=time_msg(stamp)))
-    return [deserialize_message(serialize_message(message), node.message_type) for message in sent]
+    return [deserialize_message(data, node.message_type) for data in sent]
 
 
 def pose_samples(messages: list[MultiDOFJointTrajectory]) -> dict[int, np.ndarray]:
@@ -120,7 +120,7 @@ def test_a_tick_off_the_messages_grid_or_a_resent_one_gets_its_own_message(graph
 def test_a_live_change_starts_a_new_message_at_the_next_tick(graph):
     node = graph.add(CirclePublisherNode, use_sim_time=True, points_per_message=10, **CIRCLE)
     sent = []
-    node.publisher.publish = sent.append
+    node.publisher.publish = lambda data: sent.append(deserialize_message(data, MultiDOFJointTrajectory))
     for stamp in ticks(0, 10_000_000, 5):
         node.on_clock(Clock(clock=time_msg(stamp)))
     assert len(sent) == 2
