@@ -162,7 +162,12 @@ class ReferencePublisherNode(ConfiguredNode):
             self.publish_at(stamp, self.parameter_values["points_per_message"] if sim_time else 1)
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
-        values = {"trajectory": repr(self.trajectory), "published": self.published}
+        values = {
+            "trajectory": repr(self.trajectory),
+            "published": self.published,
+            "rejected_clock_ticks": self.rejected.get("/clock", 0),  # bytes on /clock that are no Clock
+            "last_rejection": self.last_rejection,
+        }
         if self.trajectory is None:
             return WARN, "waiting for what the trajectory needs", values
         return OK, "publishing", values

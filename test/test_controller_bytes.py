@@ -158,6 +158,8 @@ def test_a_clock_that_does_not_decode_is_refused_and_the_next_tick_published(gra
     node.publisher = sent
     node.on_clock(b"\x00\x01\x00\x00\x01")
     assert node.rejected["/clock"] == 1 and not sent.sent
+    values = {pair.key: pair.value for pair in node.diagnostics.status().values}
+    assert values["rejected_clock_ticks"] == "1" and "rosgraph_msgs/Clock" in values["last_rejection"]
     node.on_clock(serialize_message(Clock(clock=time_msg(10_000_000))))
     assert len(sent.sent) == 1
 
