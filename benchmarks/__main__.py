@@ -2,11 +2,12 @@
 
     python -m benchmarks [--output results/bench.json] [name ...]
 
-Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
-realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
-acrobot_realtime, message_codecs, executor_loops (default: all; the 1 kHz loop and the acrobot
-record 60 s each, the two bag benchmarks take about 35 s together, planning about 6 min,
-fuzz_ros about 1 minute, executor_loops about 2 min).
+Names: control_cycle, lockstep_graph, lockstep_processes, realtime_jitter, inverse_kinematics,
+sim_step, realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal,
+fuzz_ros, acrobot_realtime, message_codecs, executor_loops, soak (default: all; the 1 kHz loop and
+the acrobot record 60 s each, the two bag benchmarks take about 35 s together, planning about
+6 min, fuzz_ros about 1 minute, executor_loops about 2 min, lockstep_processes about 3 min, the
+soak's million lockstep steps 5-10 min).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -28,11 +29,13 @@ from benchmarks import (
     fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
+    lockstep_processes,
     message_codecs,
     planning,
     realtime_jitter,
     realtime_loop_1khz,
     sim_step,
+    soak,
     time_optimal,
 )
 from benchmarks.report import machine, render, write_json
@@ -40,6 +43,7 @@ from benchmarks.report import machine, render, write_json
 BENCHMARKS = {
     "control_cycle": control_cycle,
     "lockstep_graph": lockstep_graph,
+    "lockstep_processes": lockstep_processes,
     "realtime_jitter": realtime_jitter,
     "inverse_kinematics": inverse_kinematics,
     "sim_step": sim_step,
@@ -52,6 +56,7 @@ BENCHMARKS = {
     "acrobot_realtime": acrobot_realtime,
     "message_codecs": message_codecs,
     "executor_loops": executor_loops,
+    "soak": soak,
 }
 
 

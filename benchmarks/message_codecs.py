@@ -10,7 +10,9 @@ call timed alone (median of 2000 after 200 warm-up calls, the collector off):
 - receive: rclpy `deserialize_message` (what `take` runs) + `parse` (the package's
   conversion of the received message: JointOrder.positions, reference_samples,
   np.asarray(data)); ours `decode` (numpy views at the computed offsets; the joint names
-  decoded once and then skipped while their bytes repeat); rosbags `deserialize_cdr`.
+  decoded once and then skipped while their bytes repeat) + `our parse` (what the nodes do
+  with the decoded numbers: JointOrder.read, pose_samples, joint_samples; nothing for the
+  arrays); rosbags `deserialize_cdr`.
 The bytes each way are the same message (test/test_codecs.py checks ours against rclpy).
 
 Run alone: python -m benchmarks.message_codecs
@@ -22,7 +24,6 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
-import pinocchio as pin
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -34,7 +35,6 @@ import benchmarks  # noqa: F401 - isolates ROS before anything starts it
 from benchmarks.lockstep_graph import EXAMPLE, example_circle
 from benchmarks.report import collector_off, median_call_us, render
 from control_core.model.robot_model import RobotModel
-from control_core.references.pose_reference import PoseReference
 from ros_adapters.codecs import (
     JOINT,
     MULTI_DOF,
@@ -51,7 +51,16 @@ from ros_adapters.codecs import (
     encode_clock,
 )
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import float_array, reference_points_message, reference_samples, time_msg
+from ros_adapters.messages import (
+    float_array,
+    joint_reference_samples,
+    joint_samples,
+    pose_samples,
+    reference_point_numbers,
+    reference_points_message,
+    reference_samples,
+    time_msg,
+)
 
 STAMP_NS = 1_230_000_000
 TASK_ERROR_LABEL = "position_x,position_y,position_z,axis_z"
@@ -68,6 +77,8 @@ COLUMNS = [
     ("parse_us", "parse"),
     ("rclpy_receive_us", "rclpy recv"),
     ("decode_us", "decode"),
+    ("decoded_parse_us", "our parse"),
+    ("ours_receive_us", "ours recv"),
     ("rosbags_receive_us", "rosbags recv"),
     ("send_speedup", "send x"),
     ("receive_speedup", "recv x"),
@@ -83,19 +94,9 @@ class MessageCase(NamedTuple):
     parse: Callable[[Any], Any]
     encode: Callable[[], bytes]
     decode: Callable[[bytes], Any]
+    decoded_parse: Callable[[Any], Any] | None  # the nodes' use of the decoded values, if any
     rosbags_type: str
     rosbags_build: Callable[[], Any]
-
-
-def _pose_point(sample: PoseReference, time_from_start_ns: int) -> MultiDOFPoint:
-    """The 7 + 6 + 6 numbers of one reference sample, as a publisher would encode them."""
-    rotation = pin.Quaternion(sample.rotation).coeffs()
-    return MultiDOFPoint(
-        np.concatenate((sample.position, rotation)).reshape(1, 7),
-        np.concatenate((sample.linear_velocity, sample.angular_velocity)).reshape(1, 6),
-        np.concatenate((sample.linear_acceleration, sample.angular_acceleration)).reshape(1, 6),
-        Stamp.from_ns(time_from_start_ns),
-    )
 
 
 class RosbagsMessages:
@@ -205,10 +206,13 @@ def cases() -> list[MessageCase]:
             MultiDOFJointTrajectory,
             lambda: reference_points_message(chosen, STAMP_NS, "base_link", ""),
             reference_samples,
-            lambda: reference_encoder.encode(Stamp.from_ns(STAMP_NS), [_pose_point(s, t) for t, s in chosen]),
+            lambda: reference_encoder.encode(
+                Stamp.from_ns(STAMP_NS), [reference_point_numbers(s, t) for t, s in chosen]
+            ),
             TrajectoryDecoder(MULTI_DOF).decode,
+            lambda values: pose_samples(values.stamp.ns, values.points),
             "trajectory_msgs/msg/MultiDOFJointTrajectory",
-            lambda: rosbags.reference([_pose_point(s, t) for t, s in chosen]),
+            lambda: rosbags.reference([reference_point_numbers(s, t) for t, s in chosen]),
         )
 
     return [
@@ -219,6 +223,7 @@ def cases() -> list[MessageCase]:
             joint_order.positions,
             lambda: state_encoder.encode(Stamp.from_ns(STAMP_NS), q, q, q),
             JointStateDecoder().decode,
+            lambda values: joint_order.read(values.names, values.position, "positions"),
             "sensor_msgs/msg/JointState",
             lambda: rosbags.joint_state(names, q),
         ),
@@ -229,6 +234,7 @@ def cases() -> list[MessageCase]:
             lambda message: np.asarray(message.data),
             lambda: command_encoder.encode(q),
             decode_float64_multi_array,
+            None,
             "std_msgs/msg/Float64MultiArray",
             lambda: rosbags.float_array(q),
         ),
@@ -239,6 +245,7 @@ def cases() -> list[MessageCase]:
             lambda message: np.asarray(message.data),
             lambda: task_error_encoder.encode(q[:4]),
             decode_float64_multi_array,
+            None,
             "std_msgs/msg/Float64MultiArray",
             lambda: rosbags.float_array(q[:4], TASK_ERROR_LABEL),
         ),
@@ -249,6 +256,7 @@ def cases() -> list[MessageCase]:
             lambda message: message.clock.sec * 1_000_000_000 + message.clock.nanosec,
             lambda: encode_clock(Stamp.from_ns(STAMP_NS)),
             decode_clock,
+            None,
             "rosgraph_msgs/msg/Clock",
             rosbags.clock,
         ),
@@ -258,9 +266,10 @@ def cases() -> list[MessageCase]:
             "JointTrajectory (joint_reference, 1 point)",
             JointTrajectory,
             joint_reference,
-            lambda message: np.asarray(message.points[0].positions),
+            lambda message: joint_reference_samples(message, names),
             lambda: joint_reference_encoder.encode(stamp, [JointPoint(q, q, q, empty, Stamp(0, 0))]),
             TrajectoryDecoder(JOINT).decode,
+            lambda values: joint_samples(values.stamp.ns, values.joint_names, values.points, names),
             "trajectory_msgs/msg/JointTrajectory",
             lambda: rosbags.joint_reference(names, q),
         ),
@@ -272,6 +281,7 @@ def measure(case: MessageCase, store: Any) -> dict[str, Any]:
     data = serialize_message(message)
     wire = case.encode()
     received = deserialize_message(data, case.message_type)
+    decoded = case.decode(wire)
     rosbags_message = case.rosbags_build()
     row = {
         "label": case.label,
@@ -283,13 +293,15 @@ def measure(case: MessageCase, store: Any) -> dict[str, Any]:
         "deserialize_us": median_call_us(lambda: deserialize_message(wire, case.message_type)),
         "parse_us": median_call_us(lambda: case.parse(received)),
         "decode_us": median_call_us(lambda: case.decode(wire)),
+        "decoded_parse_us": median_call_us(lambda: case.decoded_parse(decoded)) if case.decoded_parse else 0.0,
         "rosbags_receive_us": median_call_us(lambda: store.deserialize_cdr(wire, case.rosbags_type)),
     }
     assert bytes(store.serialize_cdr(rosbags_message, case.rosbags_type)) == wire, f"{case.label}: rosbags' bytes"
     row["rclpy_send_us"] = row["build_us"] + row["serialize_us"]
     row["rclpy_receive_us"] = row["deserialize_us"] + row["parse_us"]
     row["send_speedup"] = row["rclpy_send_us"] / row["encode_us"]
-    row["receive_speedup"] = row["rclpy_receive_us"] / row["decode_us"]
+    row["ours_receive_us"] = row["decode_us"] + row["decoded_parse_us"]
+    row["receive_speedup"] = row["rclpy_receive_us"] / row["ours_receive_us"]
     return row
 
 
@@ -304,7 +316,8 @@ def run() -> dict[str, Any]:
         "rows": rows,
         "notes": [
             "rclpy send = build + serialize_message; rclpy recv = deserialize_message + the package's parse; "
-            "encode / decode: ros_adapters.codecs; rosbags send = its dataclasses + serialize_cdr, recv = "
+            "encode / decode: ros_adapters.codecs, ours recv = decode + our parse (the nodes' path); "
+            "rosbags send = its dataclasses + serialize_cdr, recv = "
             "deserialize_cdr (a dataclass with numpy arrays, no parse); x = rclpy / ours.",
             "Every encoder's bytes equal rosbags' serialize_cdr output (checked here) and rclpy's serialization "
             "(test/test_codecs.py).",
