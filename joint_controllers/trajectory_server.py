@@ -14,6 +14,14 @@ What MoveIt (or any trajectory sender) drives a ros2_control arm through, in fro
   monitoring; it replaces the running one (a running goal is aborted).
 - `~/controller_state` (control_msgs/msg/JointTrajectoryControllerState): reference, feedback,
   error and output, one per joint state.
+- `path_velocity_control` (effort interface): a trajectory is tracked along its path f(s) =
+  q_d(t_0 + s T) with its time scaled online (`control_core.control.path_velocity_control`,
+  `SplineTiming`): where the effort limits cannot give its torques, its time runs slower rather
+  than the robot leaving the path. The tolerances are checked at the scaled time (the path
+  tolerances against the reference at that time; goal_time from the end the scaled time
+  reaches), as ros2_controllers' scaled joint trajectory controller does, so a goal that is slowed
+  is late, not aborted; `speed_scaling_factor` of controller_state is the time's rate, and the
+  points' time_from_start (reference, feedback's desired) the scaled time.
 Each `joint_states` message is one control cycle: one command on `position_commands`,
 `velocity_commands` or `effort_commands` (`command_interfaces`), stamped by the state, so in
 lockstep (use_sim_time) the sim steps once per cycle and a run is reproducible.
@@ -35,6 +43,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
+from control_core.control.path_velocity_control import PathVelocityControl, SplineTiming
 from control_core.control.trajectory_following import TrajectoryFollowing
 from control_core.control.trajectory_tolerances import GoalMonitor, SegmentTolerances
 from control_core.model.dynamics import RigidBodyDynamics
@@ -57,7 +66,7 @@ from joint_controllers.trajectory_server_parameters import (
     joint_parameters,
 )
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, float_array, time_msg, time_ns
+from ros_adapters.messages import MessageRejected, duration_msg, float_array, time_msg, time_ns
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, load_robot, run_node
 
 Result = FollowJointTrajectory.Result
@@ -74,6 +83,34 @@ class ActiveGoal:
     last_feedback_ns: int
 
 
+class ScaledTracking:
+    """Path velocity control of one trajectory: its time t_s runs at sigma' T instead of 1.
+
+    t_s = t_0 + sigma T while sigma < 1; after the end (sigma = 1 at time t_e) t_s = t_0 + T + (t - t_e).
+    """
+
+    def __init__(self, control: PathVelocityControl, timing: SplineTiming) -> None:
+        self.control, self.timing = control, timing
+        self.ended_ns: int | None = None  # t_e
+
+    def time_ns(self, now: int) -> int:
+        """t_s [ns] at the time now [ns]."""
+        if self.ended_ns is None:
+            return self.timing.time_ns(self.control.sigma)
+        return self.timing.spline.end_ns + now - self.ended_ns
+
+    @property
+    def rate(self) -> float:
+        """dt_s/dt: sigma' T while the path runs, 1 after its end."""
+        return 1.0 if self.ended_ns is not None else self.control.sigma_rate * self.timing.duration
+
+    def torque(self, now: int, q: np.ndarray, qd: np.ndarray, dt: float) -> np.ndarray:
+        tau = self.control.torque(q, qd, dt)
+        if self.ended_ns is None and self.control.sigma >= 1.0:
+            self.ended_ns = now
+        return tau
+
+
 class TrajectoryServerNode(ConfiguredNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("joint_trajectory_controller", PARAMETERS, **kwargs)
@@ -82,6 +119,8 @@ class TrajectoryServerNode(ConfiguredNode):
         self.exact_sync = bool(self.get_parameter("use_sim_time").value)  # lockstep: one command per state
         self.spline: JointSpline | None = None
         self.active: ActiveGoal | None = None
+        self.scaled: ScaledTracking | None = None  # path velocity control of the running trajectory
+        self.period = 0.0  # [s] between the last two joint_states
         self.counts = {"goals": 0, "succeeded": 0, "aborted": 0, "canceled": 0, "refused": 0, "topic": 0}
         self.last_refusal = ""
         self.internal_errors = 0
@@ -120,6 +159,16 @@ class TrajectoryServerNode(ConfiguredNode):
         interfaces = values["command_interfaces"]
         if len(interfaces) != 1 or interfaces[0] not in COMMAND_INTERFACES:
             raise ValueError(f"command_interfaces must be one of {list(COMMAND_INTERFACES)} alone, got {interfaces}")
+        if values["path_velocity_control"]:
+            if interfaces[0] != "effort" or values["interpolation_method"] != "splines":
+                raise ValueError(
+                    "path_velocity_control needs command_interfaces [effort] and interpolation_method splines, "
+                    f"got {interfaces} and {values['interpolation_method']}"
+                )
+            if not (np.all(np.isfinite(robot.effort_limit)) and np.all(robot.effort_limit > 0.0)):
+                raise ValueError(
+                    f"path_velocity_control needs finite effort limits > 0, the URDF has {robot.effort_limit.tolist()}"
+                )
         names = values["joints"] or robot.joint_names
         unknown = [name for name in names if name not in robot.joint_names]
         if unknown or len(set(names)) != len(names):
@@ -145,6 +194,8 @@ class TrajectoryServerNode(ConfiguredNode):
         )
         self.indices = indices
         self.follower = follower
+        self.gains = (kp, kd)
+        self.path_velocity_control = values["path_velocity_control"]
         self.default_tolerances = tolerances
         self.feedback_period_ns = round(1e9 / values["action_monitor_rate"])
         self.stop_duration_ns = round(values["stop_duration"] * 1e9)
@@ -160,31 +211,59 @@ class TrajectoryServerNode(ConfiguredNode):
         now = time_ns(message.header.stamp)
         if self.exact_sync and self.state is not None and now == self.state[0]:
             return  # lockstep: the sim repeating a state it has its command for; a second one would be stale
+        if self.state is not None and now > self.state[0]:
+            self.period = seconds(now - self.state[0])  # sigma advances by it (the next one is not known yet)
         self.state = (now, q, qd)
         if self.spline is None:
             self.spline = JointSpline.hold(now, q)
         try:
-            reference = self.spline.sample(now)
+            scaled = self.scaled if self.scaled is not None and now >= self.scaled.timing.start_ns else None
+            trajectory_ns = now if scaled is None else scaled.time_ns(now)
+            reference = self.spline.sample(now) if scaled is None else scaled.control.reference()
             if self.active is not None:
                 followed = self.spline
-                self.supervise(now, reference, q, qd)
+                self.supervise(now, trajectory_ns, reference, q, qd)
                 if self.spline is not followed:  # a stop: it starts with this cycle's command
+                    scaled, trajectory_ns = None, now
                     reference = self.spline.sample(now)
-            command = self.follower.command(reference, q, qd)
+            if scaled is not None and self.period > 0.0:
+                command = scaled.torque(now, q, qd, self.period)
+            else:
+                command = self.follower.command(reference, q, qd)
         except Exception:  # a bug, not the input: say where, and hold the robot for this cycle
             self.internal_errors += 1
             self.get_logger().error(f"internal error, holding the robot:\n{traceback.format_exc()}")
-            self.spline = JointSpline.hold(now, q)
+            self.spline, self.scaled = JointSpline.hold(now, q), None
+            scaled, trajectory_ns = None, now
             reference = self.spline.sample(now)
             command = self.follower.command(reference, q, qd)
         self.command_publisher.publish(float_array(command))
-        self.publish_state(now, reference, q, qd, command)
+        self.publish_state(now, trajectory_ns, 1.0 if scaled is None else scaled.rate, reference, q, qd, command)
+
+    def take(self, spline: JointSpline) -> None:
+        """Run `spline` from now on: with path velocity control when it is on and the spline moves
+        (holds and the server's own stops are followed on time)."""
+        self.spline, self.scaled = spline, None
+        if self.path_velocity_control and spline.end_ns > spline.start_ns:
+            kp, kd = self.gains
+            timing = SplineTiming(spline)
+            control = PathVelocityControl(self.dynamics, timing, kp, kd, self.robot.effort_limit, self.period or 1e-3)
+            self.scaled = ScaledTracking(control, timing)
 
     def publish_state(
-        self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray, command: np.ndarray
+        self,
+        now: int,
+        trajectory_ns: int,
+        rate: float,
+        reference: JointReference,
+        q: np.ndarray,
+        qd: np.ndarray,
+        command: np.ndarray,
     ) -> None:
         i, message = self.indices, self.state_message
         message.header.stamp = time_msg(now)
+        message.speed_scaling_factor = rate
+        message.reference.time_from_start = duration_msg(max(trajectory_ns - self.spline.start_ns, 0))
         fill_tracking(message.reference, message.feedback, message.error, self.controlled(reference), q[i], qd[i])
         output = command[i]
         if self.interface == "position":
@@ -195,30 +274,34 @@ class TrajectoryServerNode(ConfiguredNode):
             fill_point(message.output, np.zeros(0), effort=output)
         self.state_publisher.publish(message)
 
-    def supervise(self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
-        """Cancel, the tolerances' outcome, feedback: one goal's part of a cycle."""
+    def supervise(self, now: int, trajectory_ns: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
+        """Cancel, the tolerances' outcome (at the trajectory's time t_s [ns], now unless path
+        velocity control scales it), feedback: one goal's part of a cycle."""
         active = self.active
         if active.handle.is_cancel_requested:
-            self.spline = JointSpline.stop(now, q, qd, self.stop_duration_ns)
+            self.spline, self.scaled = JointSpline.stop(now, q, qd, self.stop_duration_ns), None
             self.finish("canceled", Result.SUCCESSFUL, "canceled: the robot stops within stop_duration")
             return
-        outcome = active.monitor.check(now, reference, q, qd)
+        outcome = active.monitor.check(trajectory_ns, reference, q, qd)
         if outcome is None:
             if now - active.last_feedback_ns >= self.feedback_period_ns:
                 active.last_feedback_ns = now
-                self.publish_feedback(now, reference, q, qd)
+                self.publish_feedback(now, trajectory_ns, reference, q, qd)
             return
         if outcome.error is None:
             self.finish("succeeded", Result.SUCCESSFUL, "")
             return
         if outcome.error is GoalError.PATH_TOLERANCE_VIOLATED:
-            self.spline = JointSpline.stop(now, q, qd, self.stop_duration_ns)
+            self.spline, self.scaled = JointSpline.stop(now, q, qd, self.stop_duration_ns), None
         self.finish("aborted", getattr(Result, outcome.error.value), outcome.message)
 
-    def publish_feedback(self, now: int, reference: JointReference, q: np.ndarray, qd: np.ndarray) -> None:
+    def publish_feedback(
+        self, now: int, trajectory_ns: int, reference: JointReference, q: np.ndarray, qd: np.ndarray
+    ) -> None:
         i, feedback = self.indices, self.feedback_message
         feedback.header.stamp = time_msg(now)
         fill_tracking(feedback.desired, feedback.actual, feedback.error, self.controlled(reference), q[i], qd[i])
+        feedback.desired.time_from_start = duration_msg(max(trajectory_ns - self.spline.start_ns, 0))
         self.active.handle.publish_feedback(feedback)
 
     def controlled(self, reference: JointReference) -> JointReference:
@@ -276,7 +359,7 @@ class TrajectoryServerNode(ConfiguredNode):
             return Result(error_code=getattr(Result, refusal.code.value), error_string=str(refusal))
         if self.active is not None:
             self.finish("aborted", Result.INVALID_GOAL, PREEMPTED)
-        self.spline = spline
+        self.take(spline)
         done = Future()
         monitor = GoalMonitor(spline, tolerances, self.joints.names, self.indices)
         # The first feedback goes with the first cycle.
@@ -292,7 +375,7 @@ class TrajectoryServerNode(ConfiguredNode):
         if self.active is not None:
             self.finish("aborted", Result.INVALID_GOAL, "replaced by a trajectory on ~/joint_trajectory")
         self.counts["topic"] += 1
-        self.spline = spline
+        self.take(spline)
 
     def refuse(self, source: str, reason: str) -> None:
         self.counts["refused"] += 1
@@ -307,6 +390,8 @@ class TrajectoryServerNode(ConfiguredNode):
             **self.counts,
             "last_refusal": self.last_refusal,
             "internal_errors": self.internal_errors,
+            "path_velocity_control": self.path_velocity_control,
+            "speed_scaling_factor": 1.0 if self.scaled is None else self.scaled.rate,
         }
         if self.state is None:
             return WARN, "stale input: no joint_states yet", values

@@ -67,6 +67,14 @@ PARAMETERS = (
         maximum=1e4,
     ),
     ParameterSpec(
+        "path_velocity_control",
+        False,
+        "Effort interface: when the robot's effort limits (the URDF's) cannot give the trajectory's "
+        "torques, slow its time down along the path instead of leaving the path (notes 001, Dahl); "
+        "controller_state's speed_scaling_factor is the time's rate (1: on time), goal_time counts from "
+        "the slowed end. Takes effect with the next trajectory.",
+    ),
+    ParameterSpec(
         "stop_duration",
         0.2,
         "A cancel or a path violation stops the robot at constant deceleration within this time [s].",

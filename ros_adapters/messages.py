@@ -110,11 +110,11 @@ def reference_point(reference: PoseReference, time_from_start_ns: int = 0) -> Mu
                 angular=_to_vector3(reference.angular_acceleration),
             )
         ],
-        time_from_start=_duration(time_from_start_ns),
+        time_from_start=duration_msg(time_from_start_ns),
     )
 
 
-def _duration(ns: int) -> Duration:
+def duration_msg(ns: int) -> Duration:
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
@@ -221,7 +221,7 @@ def joint_reference_points_message(
                 positions=sample.positions.tolist(),
                 velocities=sample.velocities.tolist(),
                 accelerations=sample.accelerations.tolist(),
-                time_from_start=_duration(offset_ns),
+                time_from_start=duration_msg(offset_ns),
             )
             for offset_ns, sample in samples
         ],

@@ -23,10 +23,12 @@ import numpy as np
 import pytest
 
 from control_core.control.joint_control import ComputedTorqueControl
-from control_core.control.path_velocity_control import PathVelocityControl, path_error
+from control_core.control.path_velocity_control import PathVelocityControl, SplineTiming, path_error
 from control_core.joint_loop import run_drive_limited_loop
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
+from control_core.references.joint_reference import JointReference
+from control_core.references.joint_splines import JointSpline, SplineDegree
 from control_core.references.time_optimal import TimeOptimalParametrization
 from graph_tools.plots.path_tracking_plot import DT, KD, KP, WAYPOINTS
 
@@ -110,3 +112,44 @@ def test_the_torque_is_computed_torque_at_the_chosen_path_acceleration(nominal):
     expected = tracking.torque(q, qd, f, tangent * rate, tangent * acceleration + curvature * rate**2)
     assert np.abs(tau - expected).max() < 1e-9 * np.abs(expected).max()
     assert np.all(np.abs(tau) <= limit * (1 + 1e-12))
+
+
+def test_spline_timing_is_the_trajectory_in_normalized_time():
+    """f(s) = q_d(t_0 + s T): f' and f'' by central differences of f (h = 1e-4), the profile 1 / T."""
+    knots = [
+        JointReference(np.array([0.1, -0.3]), np.array([0.5, 0.0]), np.zeros(2)),
+        JointReference(np.array([0.9, 0.4]), np.array([-0.2, 0.7]), np.array([1.0, -2.0])),
+        JointReference(np.array([1.2, 1.1]), np.zeros(2), np.zeros(2)),
+    ]
+    spline = JointSpline([2_000_000_000, 2_700_000_000, 3_500_000_000], knots, SplineDegree.QUINTIC)
+    timing = SplineTiming(spline)
+    assert timing.duration == 1.5 and np.allclose(timing.squared_speed, 1.0 / 1.5**2)
+    np.testing.assert_allclose(timing.path(0.0), knots[0].positions)
+    np.testing.assert_allclose(timing.path(1.0), knots[-1].positions)
+    h = 1e-4
+    for s in (0.2, 0.5, 0.81):
+        central = (timing.path(s + h) - timing.path(s - h)) / (2 * h)
+        second = (timing.path(s + h) - 2 * timing.path(s) + timing.path(s - h)) / h**2
+        np.testing.assert_allclose(timing.path(s, 1), central, atol=1e-4)
+        np.testing.assert_allclose(timing.path(s, 2), second, atol=1e-2)
+    assert timing.path(np.array([0.2, 0.5])).shape == (2, 2)
+
+
+def test_on_a_feasible_trajectory_path_velocity_control_keeps_the_time():
+    """With the torque to spare, SplineTiming's sigma runs at 1 / T from the start (nothing
+    binds) and the torque is computed torque at q_d(t): ComputedTorqueControl of the spline's sample."""
+    robot = RobotModel.shipped("two_link_planar")
+    dynamics = RigidBodyDynamics(robot)
+    start = JointReference(np.array([-0.2, 0.2]), np.zeros(2), np.zeros(2))
+    end = JointReference(np.array([0.3, 0.6]), np.zeros(2), np.zeros(2))
+    spline = JointSpline([0, 2_000_000_000], [start, end], SplineDegree.QUINTIC)
+    controller = PathVelocityControl(dynamics, SplineTiming(spline), KP, KD, robot.effort_limit, DT)
+    tracking = ComputedTorqueControl(dynamics, KP, KD, compensate_losses=True)
+    q, qd = start.positions + 0.01, np.array([0.05, -0.02])
+    for cycle in range(1000):
+        sample = spline.sample(round(cycle * DT * 1e9))
+        expected = tracking.torque(q, qd, sample.positions, sample.velocities, sample.accelerations)
+        tau = controller.torque(q, qd)
+        np.testing.assert_allclose(tau, expected, atol=1e-6 * np.abs(expected).max())
+        q, qd = sample.positions + 0.01, sample.velocities  # any state: the law is what is checked
+    assert controller.limited_cycles == 0 and abs(controller.sigma - 1000 * DT / 2.0) < 1e-9

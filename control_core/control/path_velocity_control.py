@@ -33,19 +33,76 @@ profile the robot can follow now, whose braking is lambda^2 of the nominal one. 
 >= 0 (the robot never runs back along the path) and sigma stops at 1 with sigma' = 0. The
 timing stretches where the limits bind; the reference stays on the path, so the error the
 feedback sees stays small and the robot stays near f.
+
+The nominal profile need not be time-optimal: `SplineTiming` makes one of any joint trajectory
+q_d(t) (joint_trajectory_controller's splines) with f(s) = q_d(t_0 + s T), s'_n = 1 / T and
+s''_n = 0, so that sigma T is the trajectory's scaled time and sigma' T its rate (1: on time),
+the speed scaling of ros2_controllers' scaled joint trajectory controller, chosen here by the
+torque limits.
 """
 
 from __future__ import annotations
+
+from typing import Protocol
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from control_core.model.dynamics import RigidBodyDynamics
 from control_core.references.joint_reference import JointReference
-from control_core.references.time_optimal import TimeOptimalTrajectory
+from control_core.references.joint_splines import JointSpline
+from control_core.time import seconds
 
 #: k_v [1/s] of the pull onto the nominal profile.
 DEFAULT_PROFILE_GAIN = 20.0
+
+
+class NominalTiming(Protocol):
+    """A path f(s), s in [0, 1] (`path(s, order)`: f, f' or f'' at s), and its nominal profile:
+    b_k = s'_n^2 at the grid points s_k, s''_n = a_k on [s_k, s_(k+1)] (TimeOptimalTrajectory's fields)."""
+
+    grid: np.ndarray
+    squared_speed: np.ndarray
+    path_acceleration: np.ndarray
+
+    def path(self, s: float | np.ndarray, order: int = 0) -> np.ndarray: ...
+
+
+class SplineTiming:
+    """A joint trajectory q_d(t), t in [t_0, t_0 + T], as a path with its own timing as the profile:
+
+        f(s) = q_d(t_0 + s T),   f'(s) = T dq_d/dt,   f''(s) = T^2 d2q_d/dt2,   s'_n = 1 / T,   s''_n = 0
+
+    (so q_r = f(sigma) and qd_r = f' sigma' are q_d and its velocity at the scaled time t_0 + sigma T).
+
+    Args:
+        spline: the trajectory; start_ns: t_0 [ns] (default its first knot), before its last knot.
+    """
+
+    def __init__(self, spline: JointSpline, start_ns: int | None = None) -> None:
+        self.spline = spline
+        self.start_ns = spline.start_ns if start_ns is None else int(start_ns)
+        if spline.end_ns <= self.start_ns:
+            raise ValueError(f"the trajectory ends at {spline.end_ns} ns, not after its start {self.start_ns} ns")
+        self.duration = seconds(spline.end_ns - self.start_ns)
+        self.grid = np.array([0.0, 1.0])
+        self.squared_speed = np.full(2, 1.0 / self.duration**2)
+        self.path_acceleration = np.zeros(1)
+
+    def time_ns(self, sigma: float) -> int:
+        """t_0 + sigma T [ns], the trajectory's time at sigma."""
+        return self.start_ns + round(sigma * self.duration * 1e9)
+
+    def path(self, s: float | np.ndarray, order: int = 0) -> np.ndarray:
+        """f (order 0), f' (1) or f'' (2) at s: (n,) for a scalar s, (len(s), n) for an array."""
+        scale = self.duration**order
+
+        def at(sigma: float) -> np.ndarray:
+            sample = self.spline.sample(self.time_ns(sigma))
+            return (sample.positions, sample.velocities, sample.accelerations)[order] * scale
+
+        values = np.asarray(s, float)
+        return at(float(values)) if values.ndim == 0 else np.array([at(float(v)) for v in values])
 
 
 class PathVelocityControl:
@@ -53,7 +110,7 @@ class PathVelocityControl:
 
     Args:
         dynamics: H, C, G of the robot (the losses are compensated as well, as the plant has them).
-        trajectory: the nominal time-optimal trajectory (its path f and its profile).
+        trajectory: the path f and its nominal profile: a time-optimal trajectory, or `SplineTiming`.
         kp: K_p [1/s^2]; kd: K_d [1/s]; scalars or (n,).
         torque_limit: tau_max (n,) [N m] the drives can give now (tau_min = -tau_max).
         dt: the control period [s].
@@ -68,7 +125,7 @@ class PathVelocityControl:
     def __init__(
         self,
         dynamics: RigidBodyDynamics,
-        trajectory: TimeOptimalTrajectory,
+        trajectory: NominalTiming,
         kp: float | np.ndarray,
         kd: float | np.ndarray,
         torque_limit: np.ndarray,
@@ -84,9 +141,10 @@ class PathVelocityControl:
         self.kp = np.broadcast_to(np.asarray(kp, float), (dynamics.n,))
         self.kd = np.broadcast_to(np.asarray(kd, float), (dynamics.n,))
         self.torque_limit, self.dt, self.profile_gain = limit.copy(), float(dt), float(profile_gain)
-        self.sigma, self.sigma_rate, self.profile_scale = 0.0, 0.0, 1.0
-        self.limited_cycles = 0
         self._fastest = float(np.sqrt(trajectory.squared_speed).max())
+        # sigma' starts on the profile: 0 for a time-optimal one (b_0 = 0), 1 / T for SplineTiming.
+        self.sigma, self.profile_scale, self.limited_cycles = 0.0, 1.0, 0
+        self.sigma_rate = self.nominal(0.0)[0]
 
     def nominal(self, sigma: float) -> tuple[float, float]:
         """s'_n and s''_n at s = sigma: sqrt(b) linear in s between grid points, a_k on the interval."""
@@ -101,8 +159,13 @@ class PathVelocityControl:
         tangent = path(sigma, 1)
         return JointReference(path(sigma), tangent * rate, path(sigma, 2) * rate * rate)
 
-    def torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """tau for this cycle; sigma and sigma' then advance by dt (semi-implicit Euler)."""
+    def torque(self, q: np.ndarray, qd: np.ndarray, dt: float | None = None) -> np.ndarray:
+        """tau for this cycle; sigma and sigma' then advance by dt (semi-implicit Euler; default
+        the period given at construction) [s]."""
+        if dt is not None:
+            if not (np.isfinite(dt) and dt > 0.0):
+                raise ValueError(f"dt must be finite and > 0, got {dt}")
+            self.dt = float(dt)
         dynamics = self.dynamics
         reference = self.reference()
         tangent = self.trajectory.path(self.sigma, 1)
@@ -166,7 +229,7 @@ class PathVelocityControl:
         return float(candidates[np.argmin(violation)])
 
 
-def path_error(trajectory: TimeOptimalTrajectory, positions: np.ndarray, samples: int = 20001) -> np.ndarray:
+def path_error(trajectory: NominalTiming, positions: np.ndarray, samples: int = 20001) -> np.ndarray:
     """min_s |q_k - f(s)| [rad] for each row q_k of positions: the distance from the geometric
     path (f sampled at `samples` values of s; a k-d tree finds the nearest)."""
     curve = trajectory.path(np.linspace(0.0, 1.0, samples))
