@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import Log
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -233,3 +234,41 @@ def test_bad_goals_are_refused_and_unplannable_ones_say_why(graph):
     )
     assert accepted[0].successful and planner.trajectory_planner.planner.name == "PRM"
     assert planner.trajectory_planner.timing.acceleration_limit.tolist() == [5.0, 5.0]
+
+
+def no_path_reported(rig: PlanningRig, log: list, send, reason: str) -> None:
+    """send() a goal; the planner answers 'no path' with `reason` in /diagnostics' status and in its
+    log (/rosout), and publishes nothing."""
+    goals = rig.planner.counts["goals"]
+    send()
+    rig.answered(goals + 1)
+    rig.graph.spin_until(lambda: any(reason in entry.msg for entry in log), WAIT, f"'{reason}' on /rosout")
+    status = rig.planner.diagnostics.status()
+    assert status.level == WARN and reason in status.message, status.message
+    assert rig.trajectories == [] and rig.planner.counts["planned"] == 0
+
+
+@pytest.mark.parametrize(
+    ("start", "reason"),
+    [
+        # link 2 ends at the disc's centre (-1, 1): the sim starts the arm inside the obstacle
+        ([math.pi / 2, math.pi / 2], "the start is in collision"),
+        # a free start; the tool target is the disc's centre, which every IK solution puts inside it
+        (TWO_LINK_START, "IK found no collision-free configuration"),
+    ],
+)
+def test_a_start_in_collision_and_an_ik_goal_inside_the_disc_say_why_in_diagnostics_and_the_log(graph, start, reason):
+    rig = PlanningRig(
+        graph, "two_link_planar", "two_link_notes", "effort", start, seed=5, ik_position_only=True, ik_attempts=4
+    )
+    log: list[Log] = []
+    rig.graph.nodes[0].create_subscription(Log, "/rosout", log.append, 100)
+    target = PoseReference(np.array([-1.0, 0.0, 1.0]), np.eye(3))  # the notes' (x, y) is base_link's (x, z)
+
+    def send() -> None:
+        if start == TWO_LINK_START:
+            rig.pose_goals.publish(pose_stamped(target, 0, "base_link"))
+        else:
+            rig.send_joint_goal(["joint_1", "joint_2"], TWO_LINK_GOAL)
+
+    no_path_reported(rig, log, send, reason)
