@@ -1,7 +1,9 @@
 """live_view: the robot, its target frame and the paths in the browser, live.
 
 Subscribes `joint_states` (the robot's pose), `reference` (the target frame H_d and the
-reference path) and `target_pose` (a constant target), and draws them in a meshcat scene
+reference path), `target_pose` (a constant target) and `joint_trajectory` (`trajectory_topic`:
+path_planner's plans, drawn as their tool path by FK of their points, the latest replacing the
+one before), and draws them, with the objects of `world`, in a meshcat scene
 (graph_tools.views.scene) at most `rate` times per wall second. It starts meshcat's server
 on 127.0.0.1 (graph_tools.views.meshcat_server) and logs the page to open,
 http://127.0.0.1:7000/static/ (the next free port if that one is taken); with `zmq_url` it
@@ -9,6 +11,7 @@ draws on a server already running instead, and with `serve:=false` it keeps the 
 without a server (tests). The robot comes from the same parameters as the other nodes'.
 
     live_view --ros-args -p robot:=kuka_kr5
+    live_view --ros-args -p robot:=kuka_kr5 -p world:=kr5_table
 """
 
 from __future__ import annotations
@@ -19,14 +22,15 @@ import numpy as np
 import rclpy.clock
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from control_core.references.pose_reference import PoseReference
+from control_core.world.description import WorldError, world_by_name_or_file
 from graph_tools.views import meshcat_server
 from graph_tools.views.parameters import LIVE_VIEW, LIVE_VIEW_PARAMETERS
 from graph_tools.views.scene import RobotScene, SceneRecorder
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, pose_reference, reference_samples
+from ros_adapters.messages import MessageRejected, joint_reference_samples, pose_reference, reference_samples
 from ros_adapters.node_support import (
     OK,
     WARN,
@@ -51,14 +55,17 @@ class LiveViewNode(ConfiguredNode):
         self.scene = RobotScene(
             self.robot, SceneRecorder(forward_to=self.window), self.end_effector_frame, values["path_length"]
         )
+        self.world_paths = self.scene.draw_world(self.world)
         self.joint_order = JointOrder(self.robot.joint_names)
         self.pending_positions: np.ndarray | None = None
         self.pending_targets: list[PoseReference] = []
-        self.states = self.updates = 0
-        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0}
+        self.pending_plan: np.ndarray | None = None  # (points, n) of the latest planned trajectory
+        self.states = self.updates = self.plans = 0
+        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0, "joint_trajectory": 0}
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
+        self.create_subscription(JointTrajectory, values["trajectory_topic"], self.on_planned_trajectory, 10)
         self.timer = self.create_timer(1.0 / values["rate"], self.update, clock=rclpy.clock.Clock())
         self.diagnostics = Diagnostics(self, self.report)
         if self.url:
@@ -79,7 +86,11 @@ class LiveViewNode(ConfiguredNode):
                 raise ValueError(f"end_effector_frame: {error}") from error
             if values["path_length"] < 2:
                 raise ValueError(f"path_length must be at least 2, got {values['path_length']}")
-            self.robot, self.end_effector_frame = robot, end_effector_frame
+            try:
+                world = world_by_name_or_file(values["world"])
+            except WorldError as error:
+                raise ValueError(f"world: {error}") from error
+            self.robot, self.end_effector_frame, self.world = robot, end_effector_frame, world
 
     def on_joint_states(self, message: JointState) -> None:
         try:
@@ -101,10 +112,23 @@ class LiveViewNode(ConfiguredNode):
         except MessageRejected as error:
             self.refuse_input("target_pose", str(error))
 
-    def update(self) -> None:
-        """Draw what came since the last update: the newest q, every target sample's position."""
-        if self.pending_positions is None and not self.pending_targets:
+    def on_planned_trajectory(self, message: JointTrajectory) -> None:
+        try:
+            samples = joint_reference_samples(message, self.robot.joint_names)
+        except MessageRejected as error:
+            self.refuse_input("joint_trajectory", str(error))
             return
+        self.pending_plan = np.array([sample.positions for _, sample in samples])
+
+    def update(self) -> None:
+        """Draw what came since the last update: the newest q, every target sample's position,
+        the latest plan."""
+        if self.pending_positions is None and not self.pending_targets and self.pending_plan is None:
+            return
+        if self.pending_plan is not None:
+            self.scene.draw_planned_path(self.pending_plan)
+            self.pending_plan = None
+            self.plans += 1
         if self.pending_positions is not None:
             self.scene.show(self.pending_positions, trace=True)
             self.pending_positions = None
@@ -121,6 +145,8 @@ class LiveViewNode(ConfiguredNode):
         values = {
             "url": self.url or "(no server)",
             "joint_states": self.states,
+            "world_objects": len(self.world_paths),
+            "planned_trajectories": self.plans,
             "updates": self.updates,
             **{f"rejected_{topic}": count for topic, count in self.rejected.items()},
             "last_rejection": self.last_rejection,

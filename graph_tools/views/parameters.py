@@ -14,6 +14,18 @@ LIVE_VIEW_PARAMETERS = (
         "rate", 30.0, "Scene updates per wall second, at most [Hz].", minimum=0.1, maximum=240.0, read_only=True
     ),
     ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
+    ParameterSpec(
+        "world",
+        "",
+        "A world to draw: a shipped world's name (config/worlds/<name>.yaml) or a YAML file; empty: none.",
+        read_only=True,
+    ),
+    ParameterSpec(
+        "trajectory_topic",
+        "joint_trajectory",
+        "The planned trajectories (trajectory_msgs/JointTrajectory) whose tool path is drawn: path_planner's topic.",
+        read_only=True,
+    ),
     ParameterSpec("serve", True, "Start a meshcat server on 127.0.0.1; false: keep the scene only.", read_only=True),
     ParameterSpec(
         "zmq_url", "", "A running meshcat server's ZeroMQ address (tcp://127.0.0.1:6000) to draw on.", read_only=True
@@ -29,6 +41,11 @@ LIVE_VIEW = NodeSchema(
         Topic("joint_states", "sensor_msgs/msg/JointState", "The robot's pose and the end-effector path."),
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "The target frame H_d and its path."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target."),
+        Topic(
+            "joint_trajectory (trajectory_topic)",
+            "trajectory_msgs/msg/JointTrajectory",
+            "A planned trajectory: its tool path (FK of its points).",
+        ),
     ),
     publishes=(Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Scene updates, 1 Hz."),),
 )

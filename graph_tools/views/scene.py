@@ -1,9 +1,11 @@
-"""The 3D scene of a run in meshcat: the robot, the target frame and the paths.
+"""The 3D scene of a run in meshcat: the robot, the target frame, the paths and the world.
 
 The robot is drawn from its URDF's <visual> elements by pinocchio's MeshcatVisualizer (the
 geometry model of `pin.buildGeomFromUrdfString`); the target frame H_d is three rods (x red,
 y green, z blue); the end-effector path (by FK of q) and the reference path s_d are
-polylines. No rclpy here: the live_view node and bag_view drive this core.
+polylines; the world's objects (control_core.world) are boxes, spheres, cylinders and planes
+(a square PLANE_SIZE wide), and a planned joint trajectory is drawn as its tool path (FK of
+its points). No rclpy here: the live_view node and bag_view drive this core.
 
 Every meshcat command goes through a `SceneRecorder`, a meshcat window that keeps the scene
 tree, as meshcat's server does, and forwards the command to a live server if it has one.
@@ -41,6 +43,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
 
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
+from control_core.world.description import World, WorldObject
 
 ROBOT, TARGET = "robot", "target"
 END_EFFECTOR_PATH, REFERENCE_PATH = "paths/end_effector", "paths/reference"
@@ -59,6 +62,12 @@ CAMERA_DIRECTION = np.array([1.5, -1.5, 1.0])
 #: A path point closer than this to the previous one is not added (a robot at rest adds none) [m].
 PATH_RESOLUTION = 1e-3
 FRAMES_PER_SECOND = 30
+WORLD, PLANNED_PATH = "world", "paths/planned"
+WORLD_COLOR, PLANNED_COLOR = 0x7F7F7F, 0x2CA02C  # tab:gray, tab:green
+#: The side of the square drawn for a plane [m] (a plane has no size); its thickness [m].
+PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
+#: meshcat's cylinder runs along its y axis, a world cylinder along its z axis: R_x(pi / 2) turns one onto the other.
+CYLINDER_AXIS = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
 
 
 class SceneRecorder:
@@ -306,6 +315,24 @@ class RobotScene:
             self.draw_path(name, traces[name].array(), colors[name])
         self._stale_paths.clear()
 
+    def draw_world(self, world: World) -> list[str]:
+        """Every object of the world at its pose (the world frame is the base frame); their scene paths."""
+        material = mg.MeshLambertMaterial(color=WORLD_COLOR, opacity=0.6, transparent=True)
+        paths = []
+        for item in world.objects:
+            geometry, local = world_geometry(item)
+            node = self.viewer[f"{WORLD}/{item.name}"]
+            node.set_object(geometry, material)
+            node.set_transform(PoseReference(item.position, item.rotation).homogeneous() @ local)
+            paths.append(node.path.lower().lstrip("/"))
+        return paths
+
+    def draw_planned_path(self, joint_positions: np.ndarray) -> np.ndarray:
+        """The tool path of a planned trajectory (samples, n) in the robot's joint order, by FK; returns it [m]."""
+        path = end_effector_path(self.robot, joint_positions, self.end_effector_frame)
+        self.draw_path(PLANNED_PATH, path, PLANNED_COLOR)
+        return path
+
     def draw_path(self, name: str, points: np.ndarray, color: int) -> None:
         """A polyline through points (samples, 3) [m] at scene path `name`, replacing the old one."""
         if len(points) < 2:
@@ -353,3 +380,18 @@ def export_run(
     scene = RobotScene(robot, SceneRecorder(), end_effector_frame)
     frames = scene.animate(run)
     return scene.recorder.write_html(output, title), frames
+
+
+def world_geometry(item: WorldObject) -> tuple[mg.Geometry, np.ndarray]:
+    """The meshcat geometry of a world object and its placement in the object's frame (4, 4)."""
+    size = item.dimensions
+    if item.shape == "box":
+        return mg.Box(list(size["size"])), np.eye(4)
+    if item.shape == "sphere":
+        return mg.Sphere(size["radius"]), np.eye(4)
+    if item.shape == "cylinder":
+        return mg.Cylinder(size["length"], size["radius"]), CYLINDER_AXIS
+    # a plane: z = 0 of its frame, the free half-space above; a thin square just below it
+    below = np.eye(4)
+    below[2, 3] = -PLANE_THICKNESS / 2
+    return mg.Box([PLANE_SIZE, PLANE_SIZE, PLANE_THICKNESS]), below
