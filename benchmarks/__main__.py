@@ -4,9 +4,9 @@
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
 realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
-acrobot_realtime, message_codecs, executor_loops (default: all; the 1 kHz loop and the acrobot
+acrobot_realtime, message_codecs, executor_loops, path_planner (default: all; the 1 kHz loop and the acrobot
 record 60 s each, the two bag benchmarks take about 35 s together, planning about 6 min,
-fuzz_ros about 1 minute, executor_loops about 2 min).
+fuzz_ros about 1 minute, executor_loops about 2 min, path_planner a few seconds).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -29,6 +29,7 @@ from benchmarks import (
     inverse_kinematics,
     lockstep_graph,
     message_codecs,
+    path_planner,
     planning,
     realtime_jitter,
     realtime_loop_1khz,
@@ -52,6 +53,7 @@ BENCHMARKS = {
     "acrobot_realtime": acrobot_realtime,
     "message_codecs": message_codecs,
     "executor_loops": executor_loops,
+    "path_planner": path_planner,
 }
 
 
