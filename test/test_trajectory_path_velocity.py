@@ -12,6 +12,8 @@ Measured (100 Hz lockstep, K_p 400, K_d 40; load average ~11): nominal T = 0.581
 error plain 0.970 rad (90 torques clamped by the sim), path velocity control 0.0129 rad (1
 clamped); at the goal within 1e-3 rad after 1.35 s plain, 1.32 s PVC (the core loop of
 test_path_velocity_control.py, at 1 kHz on a time-optimal profile, stays within 0.0002 rad).
+The trajectory's time ran at 0.49 of the clock from 50 ms on, reached its end 1.2 s after the
+start, and the arm was within 1e-3 rad of the goal 0.12 s later.
 """
 
 from __future__ import annotations

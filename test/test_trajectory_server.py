@@ -253,6 +253,38 @@ def test_a_swing_the_weakened_motors_cannot_follow_violates_its_tolerances(
     assert 0.05 < abs(error) < 0.07, "the violation is caught in the cycle it happens"
 
 
+def test_with_path_velocity_control_the_weakened_swing_keeps_its_path_tolerance_and_succeeds_late(graph):
+    """The swing above at 40 N m with `path_velocity_control` (the controller's model at 40 N m too):
+    its time slows, the 0.05 rad path tolerance at the scaled time holds, and goal_time_tolerance
+    (0.1 s) counts from the slowed end, so the late goal succeeds; feedback shows the scaled time."""
+    home = RobotModel.shipped("two_link_planar").initial_positions.tolist()
+    urdf = two_link_urdf(40.0)
+    sim = {"robot_description": urdf, "initial_positions": home}
+    rig = Rig(graph, "two_link_planar", "effort", sim=sim, robot_description=urdf, path_velocity_control=True)
+    q0 = rig.states[rig.latest_ns][0]
+    target = q0 + np.array([0.8, -0.4])
+    goal = moveit_goal(rig.model.joint_names, [0.0, 0.7], np.array([q0, target]), np.zeros((2, 2)))
+    goal.path_tolerance = [JointTolerance(name=name, position=0.05) for name in rig.model.joint_names]
+    goal.goal_time_tolerance = _duration(0.1)
+    start_ns, feedback = rig.latest_ns, []
+    response = rig.run(goal, feedback)
+    finished = (rig.latest_ns - start_ns) / NS
+    assert response.result.error_code == Result.SUCCESSFUL, response.result.error_string
+    assert finished > 0.7 + 0.1, f"the goal ended {finished:.3f} s after it was sent: it was not slowed"
+    scaled = [time_ns(f.feedback.desired.time_from_start) / NS for f in feedback]
+    stamps = [(time_ns(f.feedback.header.stamp) - start_ns) / NS for f in feedback]
+    assert scaled[-1] < stamps[-1] - 0.1, "the feedback's desired time runs behind the clock"
+    assert np.all(np.abs(rig.sim.sim.effort) <= 40.0)
+    print(f"40 N m with path velocity control: succeeded {finished:.3f} s after the 0.7 s swing was sent")
+
+
+def test_path_velocity_control_is_refused_off_the_effort_interface(graph):
+    server = graph.add(TrajectoryServerNode, use_sim_time=True, robot="two_link_planar")
+    refused = server.set_parameters_atomically([Parameter("path_velocity_control", value=True)])
+    assert not refused.successful and "needs command_interfaces [effort]" in refused.reason, refused.reason
+    assert server.get_parameter("path_velocity_control").value is False and not server.path_velocity_control
+
+
 def test_a_new_goal_preempts_the_running_one_which_is_aborted_and_the_new_one_succeeds(graph):
     rig = Rig(graph, "kuka_kr5", "velocity")
     times, positions, velocities = waypoints(rig.model)
