@@ -13,7 +13,9 @@ error plain 0.970 rad (90 torques clamped by the sim), path velocity control 0.0
 clamped); at the goal within 1e-3 rad after 1.35 s plain, 1.32 s PVC (the core loop of
 test_path_velocity_control.py, at 1 kHz on a time-optimal profile, stays within 0.0002 rad).
 The trajectory's time ran at 0.49 of the clock from 50 ms on, reached its end 1.2 s after the
-start, and the arm was within 1e-3 rad of the goal 0.12 s later.
+start, and the arm was within 1e-3 rad of the goal 0.12 s later. With the sim's dt at 2 ms
+(500 Hz cycles) PVC's largest path error is 0.0024 rad (plain 0.95 rad), at the goal after
+1.22 s: most of the 0.013 rad at 100 Hz is the cycle's zero-order hold.
 """
 
 from __future__ import annotations
