@@ -4,9 +4,10 @@
 
 Names: control_cycle, lockstep_graph, realtime_jitter, inverse_kinematics, sim_step,
 realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal, fuzz_ros,
-acrobot_realtime, message_codecs, executor_loops, path_planner (default: all; the 1 kHz loop and the acrobot
-record 60 s each, the two bag benchmarks take about 35 s together, planning about 6 min,
-fuzz_ros about 1 minute, executor_loops about 2 min, path_planner a few seconds).
+acrobot_realtime, message_codecs, executor_loops, force_cycle, many_robots, path_planner (default: all;
+the 1 kHz loop and the acrobot record 60 s each, the two bag benchmarks take about 35 s together, planning
+about 6 min, fuzz_ros about 1 minute, executor_loops about 2 min, many_robots' sweep of N = 1, 2, 4, ... in
+both modes about 30 s per N plus the start-up, path_planner a few seconds).
 The figures are speeds on this machine at this moment: the report records the load
 average, since other processes on the machine slow every figure down.
 """
@@ -25,9 +26,11 @@ from benchmarks import (
     bag_replay_timing,
     control_cycle,
     executor_loops,
+    force_cycle,
     fuzz_ros,
     inverse_kinematics,
     lockstep_graph,
+    many_robots,
     message_codecs,
     path_planner,
     planning,
@@ -53,6 +56,8 @@ BENCHMARKS = {
     "acrobot_realtime": acrobot_realtime,
     "message_codecs": message_codecs,
     "executor_loops": executor_loops,
+    "force_cycle": force_cycle,
+    "many_robots": many_robots,
     "path_planner": path_planner,
 }
 

@@ -8,10 +8,12 @@ from rclpy.parameter import Parameter
 
 from control_core.control.configuration import CONTROL_FUNCTIONS, TASK_TYPES, TASKS
 from control_core.control.control_law import DEFAULT_DAMPING
+from kinematic_controller.force_parameters import FORCE_PARAMETERS
 from ros_adapters.node_support import ROBOT_PARAMETERS, ParameterSpec
+from ros_adapters.realtime import REALTIME_PARAMETERS
 from ros_adapters.schema import NodeSchema, Topic
 
-PARAMETERS = ROBOT_PARAMETERS + (
+KINEMATIC_PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec("end_effector_frame", "", "The frame the task acts on; empty: the URDF's last frame."),
     ParameterSpec("task", "pose", "The task function r(q, t), when `tasks` is empty.", choices=TASKS),
     ParameterSpec(
@@ -83,7 +85,7 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "manipulability_rate",
         10.0,
-        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity ellipsoid's semi-axes of J_v.",
+        "Wall Hz of the `manipulability` topic: Yoshikawa's w and the velocity and force ellipsoids' semi-axes of J_v.",
         minimum=0.1,
         maximum=1000.0,
         read_only=True,
@@ -154,7 +156,9 @@ PARAMETERS = ROBOT_PARAMETERS + (
     ParameterSpec(
         "scale.joint", 0.5, "Unitless joint jogs: the joint speed of 1 [rad/s or m/s].", minimum=0.0, maximum=100.0
     ),
+    *REALTIME_PARAMETERS,
 )
+PARAMETERS = KINEMATIC_PARAMETERS + FORCE_PARAMETERS
 
 
 def task_parameters(name: str, values: dict[str, Any]) -> list[ParameterSpec]:
@@ -193,6 +197,7 @@ def task_parameters(name: str, values: dict[str, Any]) -> list[ParameterSpec]:
 
 DEFAULTS = {spec.name: spec.default for spec in PARAMETERS}
 COMMANDS = "std_msgs/msg/Float64MultiArray"
+WRENCH = "geometry_msgs/msg/WrenchStamped"
 
 SCHEMA = NodeSchema(
     executable="kinematic_controller",
@@ -206,13 +211,20 @@ SCHEMA = NodeSchema(
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "Pose, twist, acceleration samples."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target, zero feedforward."),
         Topic("joint_reference", "trajectory_msgs/msg/JointTrajectory", "q_d(t) and derivatives, for task joint."),
+        Topic("wrench", WRENCH, "The wrist sensor: on the tool by the environment, in header.frame_id at its origin."),
+        Topic("wrench_reference", WRENCH, "f_ref for force_control, in header.frame_id's axes, at the end effector."),
         Topic("~/delta_twist_cmds", "geometry_msgs/msg/TwistStamped", "Servo: the tool's twist in header.frame_id."),
         Topic("~/delta_joint_cmds", "control_msgs/msg/JointJog", "Servo: velocities of the joints named."),
     ),
     publishes=(
         Topic("velocity_commands | position_commands | effort_commands", COMMANDS, "Per output_interface."),
         Topic("task_error", COMMANDS, "r(q, t) each cycle; layout.dim[0].label names the components."),
-        Topic("manipulability", COMMANDS, "[w, sigma_1, sigma_2, sigma_3] of the end effector's J_v."),
+        Topic(
+            "manipulability",
+            COMMANDS,
+            "[w, sigma_1, sigma_2, sigma_3, 1/sigma_1, 1/sigma_2, 1/sigma_3] of the end effector's J_v: "
+            "Yoshikawa's w, the velocity ellipsoid's semi-axes, the force ellipsoid's along the same axes.",
+        ),
         Topic("~/status", "std_msgs/msg/Int8", "MoveIt Servo's StatusCode, each servo cycle."),
         Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "Law, convergence, refusals, 1 Hz."),
     ),

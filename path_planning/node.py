@@ -28,7 +28,7 @@ from control_core.planning.collision import CollisionChecker, CollisionModelErro
 from control_core.planning.planner import JointSpacePlanner, PlanningError
 from control_core.planning.trajectory_planning import PlannedTrajectory, TrajectoryPlanner, goal_for_pose
 from control_core.references.time_optimal import ParametrizationError, TimeOptimalParametrization
-from control_core.world.description import WorldError, world_by_name_or_file
+from control_core.world.description import WorldError, world_named
 from path_planning.parameters import PARAMETERS, SCHEMA
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import MessageRejected, pose_reference
@@ -66,7 +66,7 @@ class PathPlannerNode(ConfiguredNode):
         if not hasattr(self, "robot"):
             self.robot = load_robot(values)  # read-only: loaded once
             try:
-                self.world = world_by_name_or_file(values["world"])
+                self.world = world_named(values["world"])
             except WorldError as error:
                 raise ValueError(str(error)) from error
         robot = self.robot

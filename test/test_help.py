@@ -52,6 +52,7 @@ TOOLS = {
     "region_of_attraction": ("robot", "PNG"),
     "swing_up_plot": ("robot", "PNG"),
     "path_tracking_plot": ("torque", "PNG"),
+    "node_container": ("YAML", "nodes", "namespace", "parameters", "SIGINT"),
 }
 FORBIDDEN = 97
 NO_ROS = f"""

@@ -85,6 +85,26 @@ def test_live_view_moves_the_robot_and_the_target_with_the_topics(graph):
     assert len(view.scene.end_effector_path.points) == 3  # one per state
 
 
+def test_live_view_draws_the_acrobot_from_joint_states(graph):
+    """acrobot_spong's upper link and tip follow joint_states to pinocchio's forward kinematics."""
+    acrobot = RobotModel.shipped("acrobot_spong")
+    view = graph.add(LiveViewNode, serve=False, rate=50.0, robot="acrobot_spong")
+    probe = Probe(graph)
+    graph.spin_until(lambda: probe.connected(view), 10, "live_view to subscribe")
+    data = acrobot.model.createData()
+    geometry_data = pin.GeometryData(view.scene.visual_model)
+    for q in (np.array([-np.pi / 2, 0.0]), np.array([0.4, -1.1])):  # hanging, then swung
+        updates = view.updates
+        probe.publish_state(q, acrobot.joint_names)
+        graph.spin_until(lambda: view.updates > updates, 5, "a scene update after joint_states")  # noqa: B023
+        pin.forwardKinematics(acrobot.model, data, q)
+        pin.updateGeometryPlacements(acrobot.model, data, view.scene.visual_model, geometry_data)
+        for visual in ("link_1_0", "link_2_1"):
+            expected = geometry_data.oMg[view.scene.visual_model.getGeometryId(visual)].homogeneous
+            drawn = view.scene.recorder.transform(f"meshcat/robot/visuals/{visual}")
+            assert np.allclose(drawn, expected, atol=1e-9), f"{visual} at q = {q}"
+
+
 def test_live_view_refuses_bad_joint_states_and_keeps_the_robot(graph):
     view = graph.add(LiveViewNode, serve=False)
     probe = Probe(graph)
@@ -155,3 +175,31 @@ def test_the_server_ends_when_its_parent_is_killed():
     while time.monotonic() < deadline and process_alive(server_pid):
         time.sleep(0.1)
     assert not process_alive(server_pid), "the meshcat server outlived its parent, killed with -9"
+
+
+def test_live_view_draws_the_measured_force_from_the_sensor_frame(graph):
+    """A `wrench` in tool0's axes: an arrow from tool0's origin along R f, force_scale |f| long."""
+    from geometry_msgs.msg import WrenchStamped
+
+    view = graph.add(LiveViewNode, serve=False, rate=50.0, force_scale=0.02)
+    probe = Probe(graph)
+    wrenches = probe.node.create_publisher(WrenchStamped, "wrench", 10)
+    graph.spin_until(lambda: probe.connected(view) and wrenches.get_subscription_count() > 0, 10, "live_view")
+    q = np.array([0.3, -1.2, 0.4, 0.2, 0.9, -0.5])
+    probe.publish_state(q)
+    graph.spin_until(lambda: view.shown_positions is not None, 5, "the state shown")
+    message = WrenchStamped()
+    message.header.frame_id = "tool0"
+    message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = 3.0, -4.0, 12.0
+    wrenches.publish(message)
+    graph.spin_until(lambda: view.scene.recorder.has_object("meshcat/force"), 5, "the force arrow")
+    kinematics = Kinematics(ROBOT)
+    kinematics.update(q)
+    tool = kinematics.placement(ROBOT.frame_id("tool0"))
+    force = tool.rotation @ np.array([3.0, -4.0, 12.0])  # |f| = 13 N: a 0.26 m arrow
+    arrow = view.scene.recorder.transform("meshcat/force")
+    np.testing.assert_allclose(arrow[:3, 1], 0.02 * force, atol=1e-12)
+    np.testing.assert_allclose(arrow[:3, 3], tool.translation + 0.5 * 0.02 * force, atol=1e-12)
+    message.header.frame_id = "gripper"
+    wrenches.publish(message)
+    graph.spin_until(lambda: view.rejected["wrench"] == 1, 5, "the unknown frame refused")

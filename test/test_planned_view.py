@@ -38,9 +38,9 @@ def line_vertices(scene: RobotScene, name: str) -> np.ndarray:
 
 
 def test_the_scene_draws_the_notes_disc_and_the_planned_tool_path():
-    scene = RobotScene(TWO_LINK)
-    (disc,) = scene.draw_world(shipped_world("two_link_notes"))
-    assert disc == f"meshcat/{WORLD}/notes_obstacle" and scene.recorder.has_object(disc)
+    scene = RobotScene(TWO_LINK, world=shipped_world("two_link_notes"))
+    disc = f"meshcat/{WORLD}/notes_obstacle"
+    assert scene.recorder.has_object(disc)
     placement = scene.recorder.transform(disc)
     # the notes' circle r = 0.5 at (-1, 1): a cylinder centred at x = -1, z = 1, its axis (meshcat's
     # y axis of the geometry) normal to the arm's plane y = 0

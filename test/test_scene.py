@@ -12,6 +12,7 @@ import pytest
 import umsgpack
 from browser import orange_pixels, screenshot
 from test_bag_and_plot import recorded_run  # noqa: F401 (the module fixture)
+from test_plot_run import write_joint_states
 
 from control_core.model import robots
 from control_core.model.robot_model import RobotModel
@@ -154,3 +155,57 @@ def test_chromium_draws_the_robot_of_the_exported_html(tmp_path):
     assert robot_count > 2000, f"expected the KR5's orange in > 2000 pixels, saw {robot_count}"
     assert empty_count < 300, f"expected next to no orange without the robot, saw {empty_count}"
     assert np.mean(np.any(with_robot != without, axis=2)) > 0.005
+
+
+def test_the_world_objects_are_drawn_at_their_poses() -> None:
+    """Each object of kr5_table and a plane/sphere/cylinder world at its pose; a cylinder's axis along z."""
+    from control_core.world.description import parse_world, shipped_world
+
+    robot = RobotModel.shipped("kuka_kr5")
+    table = shipped_world("kr5_table")
+    scene = RobotScene(robot, world=table)
+    for item in table.objects:
+        path = f"meshcat/world/{item.name}"
+        assert scene.recorder.has_object(path), path
+        np.testing.assert_allclose(scene.recorder.transform(path)[:3, 3], item.position, atol=1e-12)
+    shapes = parse_world(
+        {
+            "objects": [
+                {"name": "floor", "shape": "plane", "pose": {"xyz": [0, 0, 0.1]}},
+                {"name": "ball", "shape": "sphere", "radius": 0.1, "pose": {"xyz": [0.5, 0, 0.3]}},
+                {"name": "post", "shape": "cylinder", "radius": 0.05, "length": 0.4, "pose": {"rpy": [0.3, 0, 0]}},
+            ]
+        }
+    )
+    scene = RobotScene(robot, world=shapes)
+    floor = scene.recorder.transform("meshcat/world/floor")
+    assert floor[2, 3] == pytest.approx(0.1 - 0.0005)  # its top face on the plane
+    post = scene.recorder.transform("meshcat/world/post")
+    rotation = pin.rpy.rpyToMatrix(0.3, 0.0, 0.0)
+    np.testing.assert_allclose(post[:3, 1], rotation[:, 2], atol=1e-12)  # meshcat's cylinder axis (y) on z
+    np.testing.assert_allclose(scene.recorder.transform("meshcat/world/ball")[:3, 3], [0.5, 0, 0.3], atol=1e-12)
+    assert not RobotScene(robot).recorder.has_object("meshcat/world/table")
+
+
+def test_bag_view_draws_the_acrobot_of_a_recorded_swing(tmp_path, capsys):
+    """An acrobot_spong bag (joint_states only, no reference): the exported page's first and last frames
+    put the links where pinocchio's forward kinematics of the first and last recorded q does."""
+    robot = RobotModel.shipped("acrobot_spong")
+    times = np.arange(1.0, 2.0 + 1e-9, 0.1)  # stamps from 1 s (a zero stamp reads as unstamped)
+    q = np.column_stack([-np.pi / 2 + 1.5 * np.sin(3.0 * times), 2.0 * np.sin(5.0 * times)])
+    bag = tmp_path / "acrobot_bag"
+    write_joint_states(bag, times, q, names=robot.joint_names)
+    assert bag_view_module.main([str(bag), "--robot", "acrobot_spong", "--html", str(tmp_path / "acrobot.html")]) == 0
+    assert "wrote" in capsys.readouterr().out
+    clips = {
+        entry["path"]: entry["clip"] for entry in commands_of((tmp_path / "acrobot.html").read_text())[-1]["animations"]
+    }
+    scene = RobotScene(robot)
+    for visual in ("link_1_0", "link_2_1"):  # the upper link and the tip's mass
+        tracks = {t["name"]: t for t in clips[f"/meshcat/robot/visuals/{visual}"]["tracks"]}
+        keys = tracks[".position"]["keys"]
+        index = scene.visual_model.getGeometryId(visual)
+        for key, q_k in ((keys[0], q[0]), (keys[-1], q[-1])):
+            expected = geometry_placements(robot, scene, q_k)[index][:3, 3]
+            assert np.allclose(key["value"], expected, atol=1e-6), f"{visual}: {key['value']} != {expected}"
+    assert not np.allclose(keys[0]["value"], keys[-1]["value"], atol=0.1), "the tip did not move"

@@ -240,11 +240,11 @@ def shipped_world(name: str) -> World:
     return load_world(path)
 
 
-def world_by_name_or_file(name_or_file: str) -> World:
-    """A world YAML file when the argument ends in .yaml or .yml, else a shipped world by name;
-    the empty string is the empty world (in `DEFAULT_FRAME`)."""
-    if not name_or_file:
-        return World((), DEFAULT_FRAME)
-    if Path(name_or_file).suffix in (".yaml", ".yml"):
-        return load_world(name_or_file)
-    return shipped_world(name_or_file)
+def world_named(name_or_path: str) -> World:
+    """A shipped world by name (e.g. 'kr5_table'), or a world file by path (a name ending in .yaml or
+    .yml, or containing a '/'); '' is the empty world. `WorldError` in one line."""
+    if not name_or_path:
+        return World()
+    if Path(name_or_path).suffix in (".yaml", ".yml") or "/" in name_or_path:
+        return load_world(name_or_path)
+    return shipped_world(name_or_path)

@@ -13,13 +13,21 @@ LIVE_VIEW_PARAMETERS = (
     ParameterSpec(
         "rate", 30.0, "Scene updates per wall second, at most [Hz].", minimum=0.1, maximum=240.0, read_only=True
     ),
-    ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
     ParameterSpec(
         "world",
         "",
-        "A world to draw: a shipped world's name (config/worlds/<name>.yaml) or a YAML file; empty: none.",
+        "The world's objects to draw: a shipped world by name or a world file's path; empty: none.",
         read_only=True,
     ),
+    ParameterSpec(
+        "force_scale",
+        0.01,
+        "Length of the measured force's arrow per newton [m/N] (the `wrench` topic).",
+        minimum=1e-6,
+        maximum=10.0,
+        read_only=True,
+    ),
+    ParameterSpec("path_length", 5000, "Points kept of each path (end effector, reference).", read_only=True),
     ParameterSpec(
         "trajectory_topic",
         "joint_trajectory",
@@ -41,6 +49,7 @@ LIVE_VIEW = NodeSchema(
         Topic("joint_states", "sensor_msgs/msg/JointState", "The robot's pose and the end-effector path."),
         Topic("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory", "The target frame H_d and its path."),
         Topic("target_pose", "geometry_msgs/msg/PoseStamped", "A constant target."),
+        Topic("wrench", "geometry_msgs/msg/WrenchStamped", "The wrist sensor's force, drawn as an arrow."),
         Topic(
             "joint_trajectory (trajectory_topic)",
             "trajectory_msgs/msg/JointTrajectory",

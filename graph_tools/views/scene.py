@@ -1,11 +1,11 @@
-"""The 3D scene of a run in meshcat: the robot, the target frame, the paths and the world.
+"""The 3D scene of a run in meshcat: the robot, the world's objects, the target frame and the paths.
 
 The robot is drawn from its URDF's <visual> elements by pinocchio's MeshcatVisualizer (the
 geometry model of `pin.buildGeomFromUrdfString`); the target frame H_d is three rods (x red,
-y green, z blue); the end-effector path (by FK of q) and the reference path s_d are
-polylines; the world's objects (control_core.world) are boxes, spheres, cylinders and planes
-(a square PLANE_SIZE wide), and a planned joint trajectory is drawn as its tool path (FK of
-its points). No rclpy here: the live_view node and bag_view drive this core.
+y green, z blue); the world's objects (control_core.world) are grey solids at their poses (a
+plane is a 4 m square, 1 mm thick, its top face on the plane); the end-effector path (by FK of
+q) and the reference path s_d are polylines, and so is a planned joint trajectory's tool path
+(FK of its points). No rclpy here: the live_view node and bag_view drive this core.
 
 Every meshcat command goes through a `SceneRecorder`, a meshcat window that keeps the scene
 tree, as meshcat's server does, and forwards the command to a live server if it has one.
@@ -45,9 +45,15 @@ from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.world.description import World, WorldObject
 
-ROBOT, TARGET = "robot", "target"
+ROBOT, TARGET, WORLD, FORCE = "robot", "target", "world", "force"
+#: The measured force's arrow: radius [m] and colour (a unit cylinder scaled to the force's length).
+FORCE_RADIUS, FORCE_COLOR = 0.005, 0xD62728
+#: The world's objects: colour and opacity; a plane's drawn square [m] and thickness [m].
+WORLD_COLOR, WORLD_OPACITY = 0x9E9E9E, 0.6
+PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
 END_EFFECTOR_PATH, REFERENCE_PATH = "paths/end_effector", "paths/reference"
 END_EFFECTOR_COLOR, REFERENCE_COLOR = 0x1F77B4, 0xFF7F0E  # matplotlib's tab:blue and tab:orange, as plot_run
+PLANNED_PATH, PLANNED_COLOR = "paths/planned", 0x2CA02C  # tab:green
 #: The target frame's axes: length and radius of the x (red), y (green), z (blue) rods [m].
 AXIS_LENGTH, AXIS_RADIUS = 0.12, 0.006
 AXIS_COLORS = {"x": 0xE41A1C, "y": 0x4DAF4A, "z": 0x377EB8}
@@ -62,12 +68,6 @@ CAMERA_DIRECTION = np.array([1.5, -1.5, 1.0])
 #: A path point closer than this to the previous one is not added (a robot at rest adds none) [m].
 PATH_RESOLUTION = 1e-3
 FRAMES_PER_SECOND = 30
-WORLD, PLANNED_PATH = "world", "paths/planned"
-WORLD_COLOR, PLANNED_COLOR = 0x7F7F7F, 0x2CA02C  # tab:gray, tab:green
-#: The side of the square drawn for a plane [m] (a plane has no size); its thickness [m].
-PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
-#: meshcat's cylinder runs along its y axis, a world cylinder along its z axis: R_x(pi / 2) turns one onto the other.
-CYLINDER_AXIS = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
 
 
 class SceneRecorder:
@@ -230,6 +230,7 @@ class RobotScene:
         recorder: the window the commands go to (a new one with no server by default).
         end_effector_frame: the frame whose path is traced (default: the robot's default).
         path_capacity: points kept per path.
+        world: the static objects to draw (none by default).
     """
 
     def __init__(
@@ -238,6 +239,7 @@ class RobotScene:
         recorder: SceneRecorder | None = None,
         end_effector_frame: str | None = None,
         path_capacity: int = 5000,
+        world: World | None = None,
     ) -> None:
         self.robot = robot
         self.recorder = recorder or SceneRecorder()
@@ -252,9 +254,57 @@ class RobotScene:
         self.end_effector_path = PathTrace(path_capacity)
         self.reference_path = PathTrace(path_capacity)
         self._target_shown = False
+        self._force_shown = False
         self._stale_paths: set[str] = set()
         self.show(robot.initial_positions)
         self.place_camera()
+        for item in (world or World()).objects:
+            self.draw_object(item)
+
+    def show_force(self, origin: np.ndarray, force: np.ndarray, scale: float) -> None:
+        """The measured force f [N, base frame] as an arrow from `origin` [m], `scale` [m/N] long per
+        newton (a zero force hides it): meshcat's unit cylinder along y, its y axis turned onto f
+        and stretched to scale |f|, its base at the origin."""
+        if not self._force_shown:
+            material = mg.MeshLambertMaterial(color=FORCE_COLOR)
+            self.viewer[FORCE].set_object(mg.Cylinder(1.0, FORCE_RADIUS), material)
+            self._force_shown = True
+        length = float(np.linalg.norm(force)) * scale
+        transform = np.eye(4)
+        if length > 0.0:
+            direction = np.asarray(force, float) / np.linalg.norm(force)
+            # an orthonormal frame whose y is the force's direction
+            helper = np.array([1.0, 0, 0]) if abs(direction[0]) < 0.9 else np.array([0, 0, 1.0])
+            x_axis = np.cross(direction, helper)
+            x_axis /= np.linalg.norm(x_axis)
+            transform[:3, :3] = np.column_stack([x_axis, direction * length, np.cross(x_axis, direction)])
+            transform[:3, 3] = np.asarray(origin, float) + 0.5 * length * direction
+        else:
+            transform[:3, :3] = 0.0  # collapsed to a point: hidden
+            transform[:3, 3] = origin
+        self.viewer[FORCE].set_transform(transform)
+
+    def draw_object(self, item: WorldObject) -> None:
+        """One world object at `world/<name>`, at its pose in the base frame."""
+        material = mg.MeshLambertMaterial(color=WORLD_COLOR, opacity=WORLD_OPACITY, transparent=True)
+        size = item.dimensions
+        shape_in_object = np.eye(4)
+        if item.shape == "box":
+            geometry = mg.Box(list(size["size"]))
+        elif item.shape == "sphere":
+            geometry = mg.Sphere(size["radius"])
+        elif item.shape == "cylinder":
+            geometry = mg.Cylinder(size["length"], size["radius"])
+            shape_in_object = AXIS_PLACEMENTS["z"].copy()  # meshcat's cylinder axis (y) onto z, centred
+            shape_in_object[:3, 3] = 0.0
+        else:  # plane: the solid z <= 0 of its frame, drawn as a thin square under z = 0
+            geometry = mg.Box([PLANE_SIZE, PLANE_SIZE, PLANE_THICKNESS])
+            shape_in_object[2, 3] = -PLANE_THICKNESS / 2
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = item.rotation, item.position
+        node = self.viewer[f"{WORLD}/{item.name}"]
+        node.set_object(geometry, material)
+        node.set_transform(pose @ shape_in_object)
 
     def place_camera(self) -> None:
         """Look at the base from CAMERA_DIRECTION times the robot's reach at its initial q."""
@@ -315,18 +365,6 @@ class RobotScene:
             self.draw_path(name, traces[name].array(), colors[name])
         self._stale_paths.clear()
 
-    def draw_world(self, world: World) -> list[str]:
-        """Every object of the world at its pose (the world frame is the base frame); their scene paths."""
-        material = mg.MeshLambertMaterial(color=WORLD_COLOR, opacity=0.6, transparent=True)
-        paths = []
-        for item in world.objects:
-            geometry, local = world_geometry(item)
-            node = self.viewer[f"{WORLD}/{item.name}"]
-            node.set_object(geometry, material)
-            node.set_transform(PoseReference(item.position, item.rotation).homogeneous() @ local)
-            paths.append(node.path.lower().lstrip("/"))
-        return paths
-
     def draw_planned_path(self, joint_positions: np.ndarray) -> np.ndarray:
         """The tool path of a planned trajectory (samples, n) in the robot's joint order, by FK; returns it [m]."""
         path = end_effector_path(self.robot, joint_positions, self.end_effector_frame)
@@ -374,24 +412,15 @@ class RobotScene:
 
 
 def export_run(
-    robot: RobotModel, run: RecordedRun, output: str | Path, title: str, end_effector_frame: str | None = None
+    robot: RobotModel,
+    run: RecordedRun,
+    output: str | Path,
+    title: str,
+    end_effector_frame: str | None = None,
+    world: World | None = None,
 ) -> tuple[Path, int]:
-    """The run's animated scene as one self-contained HTML file; returns it and its frame count."""
-    scene = RobotScene(robot, SceneRecorder(), end_effector_frame)
+    """The run's animated scene (with the world's objects) as one self-contained HTML file;
+    returns it and its frame count."""
+    scene = RobotScene(robot, SceneRecorder(), end_effector_frame, world=world)
     frames = scene.animate(run)
     return scene.recorder.write_html(output, title), frames
-
-
-def world_geometry(item: WorldObject) -> tuple[mg.Geometry, np.ndarray]:
-    """The meshcat geometry of a world object and its placement in the object's frame (4, 4)."""
-    size = item.dimensions
-    if item.shape == "box":
-        return mg.Box(list(size["size"])), np.eye(4)
-    if item.shape == "sphere":
-        return mg.Sphere(size["radius"]), np.eye(4)
-    if item.shape == "cylinder":
-        return mg.Cylinder(size["length"], size["radius"]), CYLINDER_AXIS
-    # a plane: z = 0 of its frame, the free half-space above; a thin square just below it
-    below = np.eye(4)
-    below[2, 3] = -PLANE_THICKNESS / 2
-    return mg.Box([PLANE_SIZE, PLANE_SIZE, PLANE_THICKNESS]), below
