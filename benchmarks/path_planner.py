@@ -77,7 +77,7 @@ def scene_row(label: str, robot_name: str, world: str, margin: float, time_limit
         "total_p90_ms": float(np.percentile(total, 90)),
         "inserted": float(np.mean([r.inserted_waypoints for r in solved])),
         "duration_s": float(np.median([r.trajectory.duration for r in solved])),
-        "failures": sorted({r.reason.split(":")[0] for r in results if not r.success}),
+        "failures": sorted({r.reason.split(" (")[0] for r in results if not r.success}),
     }
 
 
