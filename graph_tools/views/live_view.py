@@ -1,7 +1,9 @@
 """live_view: the robot, its target frame and the paths in the browser, live.
 
 Subscribes `joint_states` (the robot's pose), `reference` (the target frame H_d and the
-reference path) and `target_pose` (a constant target), and draws them in a meshcat scene
+reference path), `target_pose` (a constant target) and `joint_trajectory` (`trajectory_topic`:
+path_planner's plans, drawn as their tool path by FK of their points, the latest replacing the
+one before), and draws them in a meshcat scene
 (graph_tools.views.scene) at most `rate` times per wall second. It starts meshcat's server
 on 127.0.0.1 (graph_tools.views.meshcat_server) and logs the page to open,
 http://127.0.0.1:7000/static/ (the next free port if that one is taken); with `zmq_url` it
@@ -9,6 +11,7 @@ draws on a server already running instead, and with `serve:=false` it keeps the 
 without a server (tests). The robot comes from the same parameters as the other nodes'.
 
     live_view --ros-args -p robot:=kuka_kr5
+    live_view --ros-args -p robot:=two_link_planar -p world:=two_link_notes   # and path_planner's plans
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import numpy as np
 import rclpy.clock
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import MultiDOFJointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
@@ -28,7 +31,13 @@ from graph_tools.views import meshcat_server
 from graph_tools.views.parameters import LIVE_VIEW, LIVE_VIEW_PARAMETERS
 from graph_tools.views.scene import RobotScene, SceneRecorder
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, pose_reference, reference_samples, wrench_vectors
+from ros_adapters.messages import (
+    MessageRejected,
+    joint_reference_samples,
+    pose_reference,
+    reference_samples,
+    wrench_vectors,
+)
 from ros_adapters.node_support import (
     OK,
     WARN,
@@ -60,12 +69,14 @@ class LiveViewNode(ConfiguredNode):
         self.joint_order = JointOrder(self.robot.joint_names)
         self.pending_positions: np.ndarray | None = None
         self.pending_targets: list[PoseReference] = []
-        self.states = self.updates = 0
-        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0, "wrench": 0}
+        self.pending_plan: np.ndarray | None = None  # (points, n) of the latest planned trajectory
+        self.states = self.updates = self.plans = 0
+        self.rejected = {"joint_states": 0, "reference": 0, "target_pose": 0, "wrench": 0, "joint_trajectory": 0}
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 1)
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, 10)
         self.create_subscription(PoseStamped, "target_pose", self.on_target_pose, 10)
         self.create_subscription(WrenchStamped, "wrench", self.on_wrench, 1)
+        self.create_subscription(JointTrajectory, values["trajectory_topic"], self.on_planned_trajectory, 10)
         self.kinematics = Kinematics(self.robot)
         self.shown_positions: np.ndarray | None = None
         self.pending_wrench: tuple[int, np.ndarray] | None = None
@@ -127,11 +138,24 @@ class LiveViewNode(ConfiguredNode):
             return
         self.pending_wrench = (self.robot.frame_id(message.header.frame_id), force)
 
+    def on_planned_trajectory(self, message: JointTrajectory) -> None:
+        try:
+            samples = joint_reference_samples(message, self.robot.joint_names)
+        except MessageRejected as error:
+            self.refuse_input("joint_trajectory", str(error))
+            return
+        self.pending_plan = np.array([sample.positions for _, sample in samples])
+
     def update(self) -> None:
         """Draw what came since the last update: the newest q, every target sample's position, the
-        newest measured force (at the newest q)."""
-        if self.pending_positions is None and not self.pending_targets and self.pending_wrench is None:
+        newest measured force (at the newest q), the latest plan."""
+        idle = self.pending_positions is None and not self.pending_targets and self.pending_wrench is None
+        if idle and self.pending_plan is None:
             return
+        if self.pending_plan is not None:
+            self.scene.draw_planned_path(self.pending_plan)
+            self.pending_plan = None
+            self.plans += 1
         if self.pending_positions is not None:
             self.scene.show(self.pending_positions, trace=True)
             self.shown_positions = self.pending_positions
@@ -156,6 +180,7 @@ class LiveViewNode(ConfiguredNode):
             "url": self.url or "(no server)",
             "joint_states": self.states,
             "updates": self.updates,
+            "planned_trajectories": self.plans,
             **{f"rejected_{topic}": count for topic, count in self.rejected.items()},
             "last_rejection": self.last_rejection,
         }

@@ -4,7 +4,8 @@ The robot is drawn from its URDF's <visual> elements by pinocchio's MeshcatVisua
 geometry model of `pin.buildGeomFromUrdfString`); the target frame H_d is three rods (x red,
 y green, z blue); the world's objects (control_core.world) are grey solids at their poses (a
 plane is a 4 m square, 1 mm thick, its top face on the plane); the end-effector path (by FK of
-q) and the reference path s_d are polylines. No rclpy here: the live_view node and bag_view drive this core.
+q) and the reference path s_d are polylines, and so is a planned joint trajectory's tool path
+(FK of its points). No rclpy here: the live_view node and bag_view drive this core.
 
 Every meshcat command goes through a `SceneRecorder`, a meshcat window that keeps the scene
 tree, as meshcat's server does, and forwards the command to a live server if it has one.
@@ -52,6 +53,7 @@ WORLD_COLOR, WORLD_OPACITY = 0x9E9E9E, 0.6
 PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
 END_EFFECTOR_PATH, REFERENCE_PATH = "paths/end_effector", "paths/reference"
 END_EFFECTOR_COLOR, REFERENCE_COLOR = 0x1F77B4, 0xFF7F0E  # matplotlib's tab:blue and tab:orange, as plot_run
+PLANNED_PATH, PLANNED_COLOR = "paths/planned", 0x2CA02C  # tab:green
 #: The target frame's axes: length and radius of the x (red), y (green), z (blue) rods [m].
 AXIS_LENGTH, AXIS_RADIUS = 0.12, 0.006
 AXIS_COLORS = {"x": 0xE41A1C, "y": 0x4DAF4A, "z": 0x377EB8}
@@ -362,6 +364,12 @@ class RobotScene:
         for name in sorted(self._stale_paths):
             self.draw_path(name, traces[name].array(), colors[name])
         self._stale_paths.clear()
+
+    def draw_planned_path(self, joint_positions: np.ndarray) -> np.ndarray:
+        """The tool path of a planned trajectory (samples, n) in the robot's joint order, by FK; returns it [m]."""
+        path = end_effector_path(self.robot, joint_positions, self.end_effector_frame)
+        self.draw_path(PLANNED_PATH, path, PLANNED_COLOR)
+        return path
 
     def draw_path(self, name: str, points: np.ndarray, color: int) -> None:
         """A polyline through points (samples, 3) [m] at scene path `name`, replacing the old one."""
