@@ -35,9 +35,10 @@ def test_every_figure_of_the_recorded_run(recorded_run, tmp_path):  # noqa: F811
         "run_commands.png",
         "run_joints.png",
         "run_path.png",
+        "run_force.png",
     ]
-    assert summary.figures == list(paths.values())
-    for path in paths.values():
+    assert summary.figures == list(paths.values())  # the sim's wrist sensor is on: wrench is recorded
+    for path in summary.figures:
         assert_png(path)
     # the ideal integrator's joint_states velocity is the command: the peak speeds agree
     assert summary.peak_joint_speed_source == "joint_states velocities"

@@ -195,9 +195,33 @@ def draw_path(path: np.ndarray, run: Run, robot, output: Path) -> Path:
 
 
 def figure_paths(output_png: str | Path) -> dict[str, Path]:
-    """The PNGs plot_run writes for output_png: overview, task, commands, joints, path."""
+    """The PNGs plot_run writes for output_png: overview, task, commands, joints, path, force."""
     output = Path(output_png)
     paths = {"overview": output}
-    for kind in ("task", "commands", "joints", "path"):
+    for kind in ("task", "commands", "joints", "path", "force"):
         paths[kind] = output.with_name(f"{output.stem}_{kind}{output.suffix or '.png'}")
     return paths
+
+
+def draw_force(
+    times: np.ndarray | None,
+    measured: np.ndarray | None,
+    reference_times: np.ndarray | None,
+    reference: np.ndarray | None,
+    frame: str,
+    output: Path,
+) -> Path:
+    """f(t) per axis x, y, z [N] in `frame`: measured (`wrench`) solid, desired (`wrench_reference`) dashed."""
+    figure, grid = plt.subplots(3, 1, figsize=(9, 7), sharex=True, constrained_layout=True)
+    for axis, axes in enumerate(grid):
+        if measured is not None:
+            axes.plot(times, measured[:, axis], linewidth=1.5, label="measured (wrench)")
+        if reference is not None:
+            axes.step(
+                reference_times, reference[:, axis], where="post", linestyle="--", label="desired (wrench_reference)"
+            )
+        axes.set_ylabel(f"$f_{'xyz'[axis]}$ (N)")
+        _finish(axes)
+    grid[-1].set_xlabel("Time (s)")
+    figure.suptitle(f"Force on the tool by the environment, {frame} axes")
+    return _save(figure, output)

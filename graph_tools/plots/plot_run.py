@@ -15,7 +15,12 @@ times; with use_sim_time, the sim's clock).
   limits of the URDF recorded on `robot_description` (no limit lines without it);
 - run_path.png: the end-effector path in 3D, by forward kinematics of the recorded
   joint_states with the URDF's default end effector, against the reference path
-  (`reference` positions, and `target_pose` positions) if recorded.
+  (`reference` positions, and `target_pose` positions) if recorded;
+- run_force.png: f_x, f_y, f_z against time, measured (`wrench`, the wrist sensor) and desired
+  (`wrench_reference`), in the base frame: each reading rotated by R_S(q) of its frame at the
+  joint_states of the same stamp (forward kinematics of the recorded URDF), each reference by
+  its frame_id's rotation at the latest joint_states; without the URDF or joint_states, in the
+  sensor frame as recorded.
 
 A figure whose topics were not recorded is not written; the summary says what is missing.
 The summary: final max|r_i|, settle time, peak |u_i|, peak joint speed max|qdot| (from
@@ -36,8 +41,16 @@ import sys
 from pathlib import Path
 
 from control_core.metrics import TOLERANCE, jerk_rms, settling_time
-from graph_tools.plots.figures import draw, draw_commands, draw_joints, draw_path, draw_task, figure_paths
-from graph_tools.plots.run_data import PlotRunError, Run, read_bag
+from graph_tools.plots.figures import (
+    draw,
+    draw_commands,
+    draw_force,
+    draw_joints,
+    draw_path,
+    draw_task,
+    figure_paths,
+)
+from graph_tools.plots.run_data import PlotRunError, Run, forces, read_bag
 from graph_tools.plots.summary import RunSummary, summarize
 from graph_tools.recording.bags import BagReadError
 from ros_adapters.messages import MissingJoints
@@ -99,6 +112,11 @@ def plot_run(bag_path: str | Path, output_png: str | Path, run: Run | None = Non
 
                 path = end_effector_path(robot, positions)
                 summary.figures.append(draw_path(path, run, robot, paths["path"]))
+    if run.wrench is not None or run.wrench_reference is not None:
+        force = forces(run, robot, summary.notes)
+        summary.figures.append(
+            draw_force(force.times, force.measured, force.reference_times, force.reference, force.frame, paths["force"])
+        )
     return summary
 
 

@@ -13,10 +13,13 @@ import numpy as np
 
 from control_core.references.pose_reference import PoseReference
 from graph_tools.recording.bags import open_bag
-from ros_adapters.messages import MessageRejected, joint_indices, reference_samples, time_ns
+from ros_adapters.messages import MessageRejected, MissingJoints, joint_indices, reference_samples, time_ns
 
 TASK_ERROR, COMMANDS = "task_error", "velocity_commands"
 JOINT_STATES, DESCRIPTION, REFERENCE, TARGET_POSE = "joint_states", "robot_description", "reference", "target_pose"
+#: The wrist sensor's reading (in its frame) and force control's f_ref (in header.frame_id's axes).
+WRENCH, WRENCH_REFERENCE = "wrench", "wrench_reference"
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 #: The command topics plot_run knows, in order of preference, with the unit of their values.
 COMMAND_TOPICS = {"velocity_commands": "rad/s", "position_commands": "rad", "effort_commands": "N m"}
 FLOAT_ARRAY = "std_msgs/msg/Float64MultiArray"
@@ -25,6 +28,8 @@ MESSAGE_TYPES = {
     DESCRIPTION: "std_msgs/msg/String",
     REFERENCE: "trajectory_msgs/msg/MultiDOFJointTrajectory",
     TARGET_POSE: "geometry_msgs/msg/PoseStamped",
+    WRENCH: WRENCH_STAMPED,
+    WRENCH_REFERENCE: WRENCH_STAMPED,
 }
 #: Limits beyond this are pinocchio's "unbounded" (continuous joints): not drawn.
 UNBOUNDED = 1e10
@@ -63,6 +68,21 @@ class JointSeries:
 
 
 @dataclass
+class WrenchSeries:
+    """WrenchStamped samples: times [s from the run's start], header stamps [s], the wrenches
+    (samples, 6) [fx, fy, fz, mx, my, mz] [N, N m] in the axes of each sample's frame_id."""
+
+    times: np.ndarray
+    stamps: np.ndarray
+    values: np.ndarray
+    frames: list[str]
+
+    @property
+    def count(self) -> int:
+        return len(self.times)
+
+
+@dataclass
 class Run:
     """What plot_run read from a bag."""
 
@@ -75,6 +95,8 @@ class Run:
     reference_stamps: np.ndarray | None = None  # header stamp + time_from_start of each sample [s]
     reference_rotations: np.ndarray | None = None  # (samples, 3, 3): R_d of each sample
     target_positions: np.ndarray | None = None  # (samples, 3) [m]
+    wrench: WrenchSeries | None = None  # the sensor's reading, in its frame
+    wrench_reference: WrenchSeries | None = None  # f_ref, in header.frame_id's axes (empty: the base frame)
     counts: dict[str, int] = field(default_factory=dict)  # topic name: messages
     notes: list[str] = field(default_factory=list)  # what is missing or could not be used
 
@@ -126,6 +148,7 @@ def read_bag(bag_path: str | Path) -> Run:
         states: dict[int, tuple[int, object]] = {}  # header stamp: (bag time, message), first of each stamp
         references: list[tuple[int, PoseReference]] = []
         targets: list[list[float]] = []
+        wrenches: dict[str, list[tuple[int, object]]] = {WRENCH: [], WRENCH_REFERENCE: []}
         selected = [c for c in reader.connections if c.id in wanted]
         for connection, stamp, data in reader.messages(selected):
             topic = wanted[connection.id]
@@ -144,6 +167,8 @@ def read_bag(bag_path: str | Path) -> Run:
                 references += _reference_samples(message, run.notes)
             elif topic == TARGET_POSE:
                 targets.append(_position(message.pose.position))
+            elif topic in wrenches:
+                wrenches[topic].append((stamp, message))
     times = [s[0] for topic, s in stamps.items() if s and topic != JOINT_STATES] or [min(stamps[JOINT_STATES])]
     start = min(times)
     for topic in rows:
@@ -169,6 +194,10 @@ def read_bag(bag_path: str | Path) -> Run:
         run.reference_rotations = np.array([sample.rotation for _, sample in references])
     if targets:
         run.target_positions = np.array(targets)
+    if wrenches[WRENCH]:
+        run.wrench = _wrench_series(wrenches[WRENCH], start)
+    if wrenches[WRENCH_REFERENCE]:
+        run.wrench_reference = _wrench_series(wrenches[WRENCH_REFERENCE], start)
     missing = []
     for name, what in (
         (TASK_ERROR, "no r(t): the task and overview r panels are empty"),
@@ -182,6 +211,85 @@ def read_bag(bag_path: str | Path) -> Run:
         missing.append(f"{REFERENCE} and {TARGET_POSE} (no reference path)")
     run.notes[:0] = missing
     return run
+
+
+def _wrench_series(samples: list[tuple[int, object]], start: int) -> WrenchSeries:
+    def vector(wrench) -> list[float]:
+        force, torque = wrench.force, wrench.torque
+        return [force.x, force.y, force.z, torque.x, torque.y, torque.z]
+
+    return WrenchSeries(
+        times=(np.array([t for t, _ in samples], dtype=np.int64) - start) * 1e-9,
+        stamps=np.array([time_ns(m.header.stamp) or t for t, m in samples], dtype=np.int64) * 1e-9,
+        values=np.array([vector(m.wrench) for _, m in samples], dtype=float).reshape(len(samples), 6),
+        frames=[m.header.frame_id for _, m in samples],
+    )
+
+
+def forces_in_base(wrenches: WrenchSeries, joints: JointSeries, robot, by_stamp: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Each sample's force in the base frame, f_base = R_F(q) f_F, and its frame's origin o_F(q) [m]
+    (samples, 3) each: R_F, o_F by forward kinematics of the robot at the joint_states sample
+    of the same header stamp (`by_stamp`, the sensor's reading is stamped like joint_states) or
+    else the last one received at or before it; an empty frame_id is the base frame.
+
+    Raises:
+        MissingJoints: joint_states lacks a joint of the robot.
+        ValueError: a frame_id that is not a frame of the robot.
+    """
+    from control_core.model.robot_model import Kinematics
+
+    positions = joints.positions_in(robot.joint_names)
+    sample_times, joint_times = (wrenches.stamps, joints.stamps) if by_stamp else (wrenches.times, joints.times)
+    # the last joint sample at or before each wrench (1 ns of slack for the float stamps)
+    rows = np.clip(np.searchsorted(joint_times, sample_times + 1e-9, side="right") - 1, 0, len(joint_times) - 1)
+    kinematics = Kinematics(robot)
+    forces, origins = np.empty((wrenches.count, 3)), np.empty((wrenches.count, 3))
+    for index, (row, frame) in enumerate(zip(rows, wrenches.frames, strict=True)):
+        kinematics.update(positions[row])
+        placement = kinematics.placement(robot.frame_id(frame or robot.base_frame))
+        forces[index] = placement.rotation @ wrenches.values[index, :3]
+        origins[index] = placement.translation
+    return forces, origins
+
+
+@dataclass
+class Forces:
+    """What plot_run draws of force: f [N] (samples, 3) in `frame`'s axes, measured (`wrench`)
+    and desired (`wrench_reference`), None when not recorded (or not expressible in `frame`)."""
+
+    frame: str
+    times: np.ndarray | None = None
+    measured: np.ndarray | None = None
+    reference_times: np.ndarray | None = None
+    reference: np.ndarray | None = None
+
+
+def forces(run: Run, robot, notes: list[str]) -> Forces:
+    """The run's forces in the robot's base frame (`forces_in_base`) when the bag has the URDF and
+    joint_states; else each as recorded, in the sensor frame (the reading's frame_id) and the
+    reference only if it is in that frame too; what could not be used goes to `notes`."""
+    measured, reference = run.wrench, run.wrench_reference
+    if robot is not None and run.joints is not None:
+        try:
+            result = Forces(robot.base_frame)
+            if measured is not None:
+                result.times, result.measured = measured.times, forces_in_base(measured, run.joints, robot, True)[0]
+            if reference is not None:
+                result.reference_times = reference.times
+                result.reference = forces_in_base(reference, run.joints, robot, False)[0]
+            return result
+        except (MissingJoints, ValueError) as error:
+            notes.append(f"forces in the base frame ({' '.join(str(error).split())}): drawn as recorded")
+    frames = sorted({*(measured.frames if measured else []), *(reference.frames if reference else [])})
+    result = Forces(frames[0] if len(frames) == 1 else (measured.frames[0] if measured else frames[0]))
+    if measured is not None:
+        result.times, result.measured = measured.times, measured.values[:, :3]
+    if reference is not None:
+        if set(reference.frames) == {result.frame}:
+            result.reference_times, result.reference = reference.times, reference.values[:, :3]
+        else:
+            notes.append(f"{WRENCH_REFERENCE} in the base frame (no robot_description or joint_states to express it)")
+    return result
 
 
 def _reference_samples(message, notes: list[str]) -> list[tuple[int, PoseReference]]:
