@@ -7,17 +7,20 @@ import numpy as np
 import pinocchio as pin
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
+from test_scene import commands_of
 
 from control_core.model.robot_model import RobotModel
 from graph_tools.plots.figures import figure_paths
 from graph_tools.plots.plot_run import plot_run
 from graph_tools.plots.run_data import forces, read_bag
 from graph_tools.recording.parameters import DEFAULT_TOPICS
+from graph_tools.views import bag_view as bag_view_module
+from graph_tools.views.scene import FORCE
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 T = TYPESTORE.types
 JOINT_STATE, WRENCH, STRING = "sensor_msgs/msg/JointState", "geometry_msgs/msg/WrenchStamped", "std_msgs/msg/String"
-DT_NS = 10_000_000
+DT_NS = 7_000_000  # no frame of bag_view's 30 per second falls on a sample
 SAMPLES = 20
 
 
@@ -103,3 +106,30 @@ def test_without_a_urdf_the_forces_are_drawn_in_the_sensor_frame(tmp_path):
     assert force.frame == "tool0" and np.array_equal(force.measured, written["measured"][:, :3])
     assert force.reference is None
     assert notes == ["wrench_reference in the base frame (no robot_description or joint_states to express it)"]
+
+
+def test_bag_view_animates_the_measured_force_as_an_arrow(tmp_path, capsys):
+    robot = RobotModel.shipped("kuka_kr5")
+    bag = tmp_path / "bag"
+    written = write_press(bag, robot)
+    scale = 0.02
+    assert bag_view_module.main([str(bag), "--html", str(tmp_path / "run.html"), "--force-scale", str(scale)]) == 0
+    commands = commands_of((tmp_path / "run.html").read_text())
+    assert any(c["type"] == "set_object" and c["path"] == f"/meshcat/{FORCE}" for c in commands)
+    clips = {entry["path"]: entry["clip"] for entry in commands[-1]["animations"]}
+    tracks = {track["name"]: track["keys"] for track in clips[f"/meshcat/{FORCE}"]["tracks"]}
+    assert set(tracks) == {".position", ".quaternion", ".scale"}
+    frames = len(tracks[".position"])
+    assert frames == 4  # 0.133 s of stamps at 30 frames per second, both ends
+    data = robot.model.createData()
+    for frame in range(frames):
+        sample = int(np.floor(frame / 30 / (DT_NS * 1e-9) + 1e-9))  # the reading at or before the frame
+        pin.framesForwardKinematics(robot.model, data, written["q"][sample])
+        tool = data.oMf[robot.model.getFrameId("tool0")]
+        force = tool.rotation @ written["measured"][sample, :3]
+        length = scale * np.linalg.norm(force)
+        direction = force / np.linalg.norm(force)
+        assert np.allclose(tracks[".position"][frame]["value"], tool.translation + 0.5 * length * direction, atol=1e-9)
+        assert np.allclose(tracks[".scale"][frame]["value"], [1.0, length, 1.0], atol=1e-12)
+        x, y, z, w = tracks[".quaternion"][frame]["value"]
+        assert np.allclose(pin.Quaternion(w, x, y, z).matrix()[:, 1], direction, atol=1e-9)  # the cylinder's axis

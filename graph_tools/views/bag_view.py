@@ -1,12 +1,14 @@
 """bag_view: a recorded run in 3D, as one self-contained HTML file (and live, if asked).
 
-    bag_view BAG [--html run.html] [--robot NAME | --robot-description-file URDF] [--serve]
+    bag_view BAG [--html run.html] [--robot NAME | --robot-description-file URDF] [--force-scale M_PER_N] [--serve]
 
 Reads the bag as plot_run does (rosbags, no ROS needed) and writes a meshcat scene: the robot
 (its URDF's <visual> elements) moving along `joint_states` (an animation at 30 frames per
 second of the header stamps' time, played once on opening; the controls' "Animations" folder
-replays it), the target frame H_d along `reference`, the end-effector path (FK of
-joint_states) and the reference path. The
+replays it), the target frame H_d along `reference`, the measured force (`wrench`, the wrist
+sensor's reading rotated into the base frame at the joint_states of its stamp) as an arrow
+from the sensor frame's origin, --force-scale metres per newton (0.01, as live_view's
+force_scale), the end-effector path (FK of joint_states) and the reference path. The
 file holds meshcat's JavaScript client and the whole scene: it opens from disk (file://)
 with no server and no network. The robot is --robot or --robot-description-file if given
 (for a bag whose robot_description has no visuals), else the bag's `robot_description`.
@@ -26,10 +28,10 @@ import numpy as np
 
 from control_core.model.robot_model import RobotModel, RobotModelError
 from control_core.world.description import World, world_named
-from graph_tools.plots.run_data import PlotRunError, Run, read_bag
+from graph_tools.plots.run_data import PlotRunError, Run, forces_in_base, read_bag
 from graph_tools.recording.bags import BagReadError
 from graph_tools.views import meshcat_server
-from graph_tools.views.scene import RecordedRun, RobotScene, SceneRecorder, export_run
+from graph_tools.views.scene import DEFAULT_FORCE_SCALE, RecordedRun, RobotScene, SceneRecorder, export_run
 from ros_adapters.messages import MissingJoints
 
 
@@ -37,8 +39,9 @@ class BagViewError(Exception):
     """A bag that cannot be viewed; the text is the one-line reason."""
 
 
-def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
-    """q(t) in the robot's joint order and H_d(t), timed from the first joint_states stamp [s]."""
+def recorded_run(run: Run, robot: RobotModel, force_scale: float = DEFAULT_FORCE_SCALE) -> RecordedRun:
+    """q(t) in the robot's joint order, H_d(t) and the measured force f(t) (base frame, at the
+    sensor's origin), timed from the first joint_states stamp [s]."""
     joints = run.joints
     if joints is None:
         raise BagViewError("the bag has no joint_states")
@@ -51,16 +54,29 @@ def recorded_run(run: Run, robot: RobotModel) -> RecordedRun:
         target_times, rotations, positions = run.reference_stamps - start, run.reference_rotations, run.reference_path
     else:
         target_times, rotations, positions = np.zeros(0), np.zeros((0, 3, 3)), np.zeros((0, 3))
+    force_times, forces, origins = np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+    if run.wrench is not None:
+        try:
+            forces, origins = forces_in_base(run.wrench, joints, robot, by_stamp=True)
+        except ValueError as error:  # a frame_id the robot does not have
+            raise BagViewError(f"the bag's wrench: {' '.join(str(error).split())}") from error
+        force_times = run.wrench.stamps - start
     return RecordedRun(
         times=joints.stamps - start,
         joint_positions=joint_positions,
         target_times=target_times,
         target_rotations=rotations,
         target_positions=positions,
+        force_times=force_times,
+        force_origins=origins,
+        forces=forces,
+        force_scale=force_scale,
     )
 
 
-def load(bag: str | Path, robot: RobotModel | None = None, run: Run | None = None) -> tuple[RobotModel, RecordedRun]:
+def load(
+    bag: str | Path, robot: RobotModel | None = None, run: Run | None = None, force_scale: float = DEFAULT_FORCE_SCALE
+) -> tuple[RobotModel, RecordedRun]:
     """The robot (`robot` if given, else the bag's robot_description) and the run of a bag
     (`run` if read_bag read it already)."""
     if run is None:
@@ -75,7 +91,7 @@ def load(bag: str | Path, robot: RobotModel | None = None, run: Run | None = Non
             raise BagViewError(f"the bag's robot_description is unusable: {error}") from error
     if robot is None:
         raise BagViewError(f"{bag} has no robot_description: name the robot (--robot or --robot-description-file)")
-    return robot, recorded_run(run, robot)
+    return robot, recorded_run(run, robot, force_scale)
 
 
 def bag_view(
@@ -121,6 +137,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robot", help="a shipped robot, instead of the bag's robot_description")
     parser.add_argument("--robot-description-file", help="a URDF file, instead of the bag's robot_description")
     parser.add_argument("--world", default="", help="a shipped world by name, or a world file, to draw")
+    parser.add_argument(
+        "--force-scale",
+        type=float,
+        default=DEFAULT_FORCE_SCALE,
+        help=f"length of the measured force's arrow per newton [m/N] (default {DEFAULT_FORCE_SCALE})",
+    )
     parser.add_argument("--serve", action="store_true", help="also show it on a meshcat server until Ctrl-C")
     arguments = parser.parse_args(argv)
     output = arguments.html or str(Path(arguments.bag.rstrip("/")).with_suffix(".html"))
@@ -132,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
             robot = RobotModel.shipped(arguments.robot)
         world = world_named(arguments.world)
         start = time.monotonic()
-        robot, run = load(arguments.bag, robot)  # kept for --serve
+        robot, run = load(arguments.bag, robot, force_scale=arguments.force_scale)  # kept for --serve
         path, frames = write_view(arguments.bag, robot, run, output, world)
         size, seconds = path.stat().st_size / 1e6, time.monotonic() - start
         print(f"bag_view: wrote {path} ({size:.1f} MB, {frames} frames, {seconds:.2f} s)")

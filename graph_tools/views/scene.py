@@ -23,7 +23,7 @@ import base64
 import html
 import warnings
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -47,6 +47,8 @@ from control_core.world.description import World, WorldObject
 ROBOT, TARGET, WORLD, FORCE = "robot", "target", "world", "force"
 #: The measured force's arrow: radius [m] and colour (a unit cylinder scaled to the force's length).
 FORCE_RADIUS, FORCE_COLOR = 0.005, 0xD62728
+#: The arrow's length per newton [m/N] (live_view's `force_scale`, bag_view's --force-scale).
+DEFAULT_FORCE_SCALE = 0.01
 #: The world's objects: colour and opacity; a plane's drawn square [m] and thickness [m].
 WORLD_COLOR, WORLD_OPACITY = 0x9E9E9E, 0.6
 PLANE_SIZE, PLANE_THICKNESS = 4.0, 1e-3
@@ -200,6 +202,26 @@ class PathTrace:
         return np.array(self.points).reshape(-1, 3)
 
 
+def force_arrow(origin: np.ndarray, force: np.ndarray, scale: float) -> tuple[np.ndarray, list[float]]:
+    """The arrow of a force f [N] from `origin` [m], `scale` [m/N] long per newton, as meshcat's unit
+    cylinder (along its y axis, centred): a rigid pose (4, 4) whose y axis is f's direction and
+    whose origin is origin + (l / 2) f / |f|, and the stretch (3,) of the cylinder's axes, [1, l, 1]
+    with l = scale |f| (all 0 for a zero force: collapsed to a point, hidden)."""
+    length = float(np.linalg.norm(force)) * scale
+    pose = np.eye(4)
+    pose[:3, 3] = origin
+    if length == 0.0:
+        return pose, [0.0, 0.0, 0.0]
+    direction = np.asarray(force, float) / np.linalg.norm(force)
+    # an orthonormal, right-handed frame whose y is the force's direction
+    helper = np.array([1.0, 0, 0]) if abs(direction[0]) < 0.9 else np.array([0, 0, 1.0])
+    x_axis = np.cross(direction, helper)
+    x_axis /= np.linalg.norm(x_axis)
+    pose[:3, :3] = np.column_stack([x_axis, direction, np.cross(x_axis, direction)])
+    pose[:3, 3] += 0.5 * length * direction
+    return pose, [1.0, length, 1.0]
+
+
 @dataclass(frozen=True)
 class RecordedRun:
     """What a run's animation is made of: q(t) and, if recorded, the target pose H_d(t).
@@ -210,6 +232,9 @@ class RecordedRun:
         target_times, target_rotations (samples, 3, 3), target_positions (samples, 3): the
             reference pose samples, empty when none was recorded; the positions are also drawn
             as the reference path.
+        force_times, force_origins (samples, 3) [m], forces (samples, 3) [N]: the measured force
+            in the base frame and the sensor frame's origin it is drawn from, empty when none
+            was recorded; force_scale: the arrow's length per newton [m/N].
     """
 
     times: np.ndarray
@@ -217,6 +242,10 @@ class RecordedRun:
     target_times: np.ndarray
     target_rotations: np.ndarray
     target_positions: np.ndarray
+    force_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    force_origins: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    force_scale: float = DEFAULT_FORCE_SCALE
 
 
 class RobotScene:
@@ -261,26 +290,16 @@ class RobotScene:
 
     def show_force(self, origin: np.ndarray, force: np.ndarray, scale: float) -> None:
         """The measured force f [N, base frame] as an arrow from `origin` [m], `scale` [m/N] long per
-        newton (a zero force hides it): meshcat's unit cylinder along y, its y axis turned onto f
-        and stretched to scale |f|, its base at the origin."""
+        newton (a zero force hides it; see `force_arrow`)."""
+        self._draw_force()
+        pose, stretch = force_arrow(origin, force, scale)
+        self.viewer[FORCE].set_transform(pose @ np.diag([*stretch, 1.0]))
+
+    def _draw_force(self) -> None:
         if not self._force_shown:
             material = mg.MeshLambertMaterial(color=FORCE_COLOR)
             self.viewer[FORCE].set_object(mg.Cylinder(1.0, FORCE_RADIUS), material)
             self._force_shown = True
-        length = float(np.linalg.norm(force)) * scale
-        transform = np.eye(4)
-        if length > 0.0:
-            direction = np.asarray(force, float) / np.linalg.norm(force)
-            # an orthonormal frame whose y is the force's direction
-            helper = np.array([1.0, 0, 0]) if abs(direction[0]) < 0.9 else np.array([0, 0, 1.0])
-            x_axis = np.cross(direction, helper)
-            x_axis /= np.linalg.norm(x_axis)
-            transform[:3, :3] = np.column_stack([x_axis, direction * length, np.cross(x_axis, direction)])
-            transform[:3, 3] = np.asarray(origin, float) + 0.5 * length * direction
-        else:
-            transform[:3, :3] = 0.0  # collapsed to a point: hidden
-            transform[:3, 3] = origin
-        self.viewer[FORCE].set_transform(transform)
 
     def draw_object(self, item: WorldObject) -> None:
         """One world object at `world/<name>`, at its pose in the base frame."""
@@ -371,7 +390,7 @@ class RobotScene:
         self.viewer[name].set_object(mg.Line(geometry, mg.LineBasicMaterial(color=color, linewidth=2)))
 
     def animate(self, run: RecordedRun, fps: int = FRAMES_PER_SECOND) -> int:
-        """The run as a meshcat animation that plays once: robot and target keyed at `fps`,
+        """The run as a meshcat animation that plays once: robot, target and force arrow keyed at `fps`,
         each frame the last sample at or before its time; the whole paths drawn. Returns the frames.
         """
         duration = float(run.times[-1] - run.times[0]) if len(run.times) else 0.0
@@ -384,6 +403,8 @@ class RobotScene:
             self.draw_path(REFERENCE_PATH, run.target_positions, REFERENCE_COLOR)
         if len(run.target_times):
             self.show_target(run.target_rotations[0], run.target_positions[0])
+        if len(run.force_times):
+            self._draw_force()
         animation = Animation(default_framerate=fps)
         live_viewer = self.visualizer.viewer
         try:
@@ -396,6 +417,12 @@ class RobotScene:
                         keyed[TARGET].set_transform(
                             PoseReference(run.target_positions[target], run.target_rotations[target]).homogeneous()
                         )
+                    if len(run.force_times):
+                        # the animation keys position and quaternion: the stretch is its own track
+                        sample = max(int(np.searchsorted(run.force_times, times[frame], side="right")) - 1, 0)
+                        pose, stretch = force_arrow(run.force_origins[sample], run.forces[sample], run.force_scale)
+                        keyed[FORCE].set_transform(pose)
+                        keyed[FORCE].set_property("scale", "vector3", stretch)
         finally:
             self.visualizer.viewer = live_viewer
         self.show(run.joint_positions[0])
