@@ -22,8 +22,10 @@ v_s atanh(F / (mu f_n))) against the sub-step it needs to stay stable.
 
 Joint torques, by the kineto-static duality: a force f at the point p of the body on joint j
 acts on the joints as tau = J_p(q)^T f, J_p the point's linear Jacobian; computed as the wrench
-F = [f; (p - o_j) x f] at the joint's origin o_j, in world axes, through the joint's world-aligned
-Jacobian J_j (6, n): tau = J_j^T F (pinocchio's getJointJacobian, LOCAL_WORLD_ALIGNED).
+F = [f; p x f] about the world origin, in world axes, through the joint's Jacobian J_j (6, n) in
+pinocchio's WORLD convention (its twist [v; omega], v the velocity of the body's point at the
+world origin: v_p = v + omega x p): tau = J_j^T F (getJointJacobian, WORLD; this needs no joint
+origin o_j, equal to the world-aligned [f; (p - o_j) x f] at o_j).
 
 A push (`ExternalWrench`): force f_E and torque m_E expressed in the axes of a frame E of the
 model, applied at the end-effector frame's origin: in world axes f = R_E f_E, m = R_E m_E, and
@@ -53,7 +55,7 @@ from control_core.world.geometry import WORLD_PREFIX, add_world
 #: v_s [m/s]: below about this slip speed the friction fades smoothly to zero.
 DEFAULT_SLIP_VELOCITY = 0.01
 
-_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD_ALIGNED, _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.WORLD
 
 
 @dataclass(frozen=True)
@@ -219,7 +221,13 @@ class ContactModel:
         if push is None and not self._pairs:
             return self._idle
         model, data = self.robot.model, self._data
-        pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
+        geometry_model, geometry_data = self.geometry_model, self._geometry_data
+        # the common case, nothing touching, in one C++ call: forward kinematics, the geometry
+        # placements and coal's boolean tests (stopping at the first overlap); no Jacobians
+        touching = bool(self._pairs) and pin.computeCollisions(model, data, geometry_model, geometry_data, q, True)
+        if not touching and push is None:
+            return self._idle
+        pin.computeJointJacobians(model, data, q)  # the same forward kinematics, and the Jacobians
         torques = np.zeros(model.nv)
         sensor_force, sensor_torque = np.zeros(3), np.zeros(3)
         sensor_origin = np.zeros(3)
@@ -228,11 +236,7 @@ class ContactModel:
             sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
             sensor_origin = sensor_placement.translation
         contacts: list[ContactPoint] = []
-        geometry_model, geometry_data = self.geometry_model, self._geometry_data
-        if self._pairs:
-            pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
-        # one C++ call for the common case, nothing touching (stops at the first overlap)
-        if self._pairs and pin.computeCollisions(geometry_model, geometry_data, True):
+        if touching:
             for index, pair in enumerate(self._pairs):
                 # coal's boolean test first (about half a distance's cost); the signed distance,
                 # normal and witness points only for the pairs that overlap
@@ -241,10 +245,10 @@ class ContactModel:
                 result = pin.computeDistance(geometry_model, geometry_data, index)
                 if result.min_distance >= 0.0:
                     continue
-                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD_ALIGNED)
-                contact, wrench = self._contact(pair, result, jacobian @ qd)
+                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
+                contact, wrench = self._contact(pair, result, (jacobian @ qd).tolist())
                 contacts.append(contact)
-                torques += jacobian.T @ wrench
+                torques += jacobian.T @ np.array(wrench)
                 if contact.sensed:
                     sensor_force += contact.force
                     sensor_torque += _cross(contact.point - sensor_origin, contact.force)
@@ -264,19 +268,30 @@ class ContactModel:
             sensor_wrench = np.concatenate([rotation.T @ sensor_force, rotation.T @ sensor_torque])
         return Interaction(tuple(contacts), torques, sensor_wrench)
 
-    def _contact(self, pair: tuple, result: object, twist: np.ndarray) -> tuple[ContactPoint, np.ndarray]:
-        """One touching pair, its joint moving with `twist` [v_o; omega] (world axes): the contact point
-        and force, and the wrench [f; (p - o_j) x f] at the joint's origin."""
-        joint, body, item, stiffness, damping, friction, sensed = pair
-        normal = -np.asarray(result.normal)  # coal's normal points from the robot body into the object
-        point = 0.5 * (np.asarray(result.getNearestPoint1()) + np.asarray(result.getNearestPoint2()))
-        origin = self._data.oMi[joint].translation
-        velocity = twist[:3] + _cross(twist[3:], point - origin)
-        normal_speed = float(normal @ velocity)
+    def _contact(self, pair: tuple, result: object, twist: list[float]) -> tuple[ContactPoint, list[float]]:
+        """One touching pair, its body moving with `twist` [v; omega] (pinocchio's WORLD convention:
+        v the velocity of the body's point at the world origin, world axes): the contact point and
+        force, and the wrench [f; p x f] about the world origin.
+
+        The arithmetic is on Python floats: on 3-vectors it costs a tenth of numpy's per operation,
+        and this runs at every sub-step of a press (the module docstring's formulas, unchanged)."""
+        _, body, item, stiffness, damping, friction, sensed = pair
+        nx, ny, nz = (-result.normal).tolist()  # coal's normal points from the robot body into the object
+        a, b = result.getNearestPoint1().tolist(), result.getNearestPoint2().tolist()
+        px, py, pz = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])
+        vx, vy, vz, wx, wy, wz = twist
+        vx, vy, vz = vx + (wy * pz - wz * py), vy + (wz * px - wx * pz), vz + (wx * py - wy * px)  # v + omega x p
+        normal_speed = nx * vx + ny * vy + nz * vz
         depth, depth_rate = -float(result.min_distance), -normal_speed
         pushing = normal_force(stiffness, damping, depth, depth_rate)
-        force = pushing * normal + friction_force(
-            friction, pushing, velocity - normal_speed * normal, self.slip_velocity
+        fx, fy, fz = pushing * nx, pushing * ny, pushing * nz
+        tx, ty, tz = vx - normal_speed * nx, vy - normal_speed * ny, vz - normal_speed * nz  # the slip v_t
+        speed = math.sqrt(tx * tx + ty * ty + tz * tz)
+        if speed != 0.0 and pushing != 0.0:  # friction_force, on floats
+            ratio = -friction * pushing * math.tanh(speed / self.slip_velocity) / speed
+            fx, fy, fz = fx + ratio * tx, fy + ratio * ty, fz + ratio * tz
+        wrench = [fx, fy, fz, py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx]
+        contact = ContactPoint(
+            body, item, np.array([px, py, pz]), np.array([nx, ny, nz]), depth, depth_rate, np.array(wrench[:3]), sensed
         )
-        wrench = np.concatenate([force, _cross(point - origin, force)])
-        return ContactPoint(body, item, point, normal, depth, depth_rate, force, sensed), wrench
+        return contact, wrench
