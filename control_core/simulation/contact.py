@@ -150,9 +150,11 @@ class ContactModel:
         sensor_frame: the wrist sensor's frame, or None for no sensor.
         slip_velocity: v_s [m/s] > 0 of the regularized friction.
 
-    `evaluate(q, qd, push)` runs forward kinematics, the geometry placements and the distances
-    once on the model's own data (pinocchio's computeJointJacobians, updateGeometryPlacements,
-    computeDistances), and returns the `Interaction`.
+    `evaluate(q, qd, push)` runs, on the model's own data, forward kinematics, the geometry
+    placements and coal's boolean test of every pair in one call (pinocchio's computeCollisions,
+    stopping at the first overlap); only when something overlaps (or pushes) the Jacobians
+    (computeJointJacobians) and, per overlapping pair, the signed distance (computeDistance); and
+    returns the `Interaction` (`idle` when nothing touches or pushes).
     """
 
     def __init__(
