@@ -16,7 +16,7 @@ FORCE_PARAMETERS = (
         "Force control around the pose task: none; admittance (velocity, position output: M e'' + D e' + K e = "
         "f_m - f_ref moves the pose reference); hybrid (velocity, position output: a PI force loop on "
         "hybrid.selected_axes, the pose reference on the others); impedance (effort output: "
-        "tau = J^T (K x~ + D x~' - f_ref) + g(q)).",
+        "tau = J^T (K x~ + D x~' - f_ref) + g(q), or inertia shaping with impedance.mass).",
         choices=FORCE_MODES,
     ),
     ParameterSpec(
@@ -76,6 +76,19 @@ FORCE_PARAMETERS = (
         "impedance.damping",
         [20.0, 20.0, 20.0, 0.2, 0.2, 0.2],
         f"Impedance: K_d [N s/m, N m s/rad] >= 0, {AXES_NOTE}.",
+    ),
+    ParameterSpec(
+        "impedance.mass",
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        f"Impedance: M_d [kg, kg m^2], {AXES_NOTE}; all 0: the robot's own inertia stays; all > 0: inertia "
+        "shaping in operational space, tau = J^T (Lambda (xdd_d - Jdot qd) + Lambda M_d^-1 (K x~ + D x~' - f_ref) "
+        "+ (Lambda M_d^-1 - I) f_m) + C qd + g + the joint losses, so that M_d e'' + D e' + K e = f_m - f_ref.",
+    ),
+    ParameterSpec(
+        "impedance.force_axes",
+        [False, False, False, False, False, False],
+        f"Impedance with impedance.mass: the force-controlled axes, {AXES_NOTE}; a PI force loop with the "
+        "hybrid.* gains moves the impedance's reference along them until f_m = f_ref.",
     ),
     ParameterSpec(
         "wrench_timeout",

@@ -486,7 +486,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
 
     def _restart_force(self) -> None:
         """A new state stream: the force filters start from rest, the old sensor wrench is gone."""
-        if isinstance(self.force_part, ReferenceShaping):
+        if isinstance(self.force_part, ReferenceShaping | Impedance):
             self.force_part.reset()
         self.measured_wrench = None
         self.force_sample = None

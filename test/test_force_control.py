@@ -156,6 +156,76 @@ def test_impedance_torque_is_j_transpose_of_the_spring_damper_wrench_plus_pinocc
     np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
 
 
+def test_inertia_shaping_gives_the_tool_the_acceleration_of_the_desired_impedance():
+    """tau of the shaped law into pinocchio's forward dynamics (aba with the measured wrench as J^T f_m, the
+    joint losses D qd + F_c tanh(qd / v_eps) taken off): the tool's acceleration J qdd + Jdot qd (pinocchio's
+    classical frame acceleration) is xdd_d + M_d^-1 (K x~ + D x~' - f_ref + f_m), gains turned into link_3's axes."""
+    dynamics = RigidBodyDynamics(KR5)
+    mass, stiffness = np.array([4.0, 6.0, 8.0, 0.3, 0.4, 0.5]), np.array([300.0, 400.0, 0.0, 20.0, 30.0, 40.0])
+    damping = np.array([30.0, 40.0, 50.0, 2.0, 3.0, 4.0])
+    control_frame = KR5.frame_id("link_3")
+    impedance = Impedance(dynamics, TOOL, control_frame, stiffness, damping, mass)
+    q, qd = PRESS_START + 0.05, np.array([0.1, -0.2, 0.3, 0.1, 0.0, -0.1])
+    kinematics = Kinematics(KR5)
+    kinematics.update(q)
+    reference = PoseReference(
+        np.array([0.58, 0.02, 0.36]),
+        Rotation.from_rotvec([0.05, -0.03, 0.02]).as_matrix() @ kinematics.placement(TOOL).rotation,
+        np.array([0.01, 0.0, -0.02]),
+        np.array([0.0, 0.1, 0.0]),
+        np.array([0.3, -0.1, 0.2]),
+        np.array([0.5, 0.0, -0.4]),
+    )
+    desired, measured = np.array([1.0, -2.0, 10.0, 0.1, 0.2, 0.0]), np.array([3.0, 1.0, 12.0, -0.2, 0.1, 0.3])
+    tau = impedance.torque(kinematics, reference, qd, desired, measured)
+
+    model, data = dynamics.model, dynamics.model.createData()  # the model with the armature, as the sim's
+    jacobian = pin.computeFrameJacobian(model, data, q, TOOL, pin.LOCAL_WORLD_ALIGNED)
+    losses = model.damping * qd + model.friction * np.tanh(qd / 0.02)
+    qdd = pin.aba(model, data, q, qd, tau - losses + jacobian.T @ measured)
+    pin.forwardKinematics(model, data, q, qd, qdd)
+    linear = pin.getFrameClassicalAcceleration(model, data, TOOL, pin.LOCAL_WORLD_ALIGNED)
+    pin.updateFramePlacements(model, data)
+    tool, frame = data.oMf[TOOL], data.oMf[control_frame].rotation
+    error = np.concatenate(
+        (reference.position - tool.translation, Rotation.from_matrix(reference.rotation @ tool.rotation.T).as_rotvec())
+    )
+    twist_error = np.concatenate((reference.linear_velocity, reference.angular_velocity)) - jacobian @ qd
+    blocks = [slice(0, 3), slice(3, 6)]
+    expected = np.concatenate((reference.linear_acceleration, reference.angular_acceleration))
+    for block in blocks:
+        turned = [frame @ np.diag(g[block]) @ frame.T for g in (mass, stiffness, damping)]
+        wrench = turned[1] @ error[block] + turned[2] @ twist_error[block] - desired[block] + measured[block]
+        expected[block] += np.linalg.solve(turned[0], wrench)
+    np.testing.assert_allclose(linear.vector, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_a_shaped_impedance_follows_the_closed_form_step_response_of_m_d_d_d_k_d():
+    """KR5 effort dynamics (10 sub-steps, the joint losses), tau held over dt = 10 ms, a 20 N push along x at the
+    tool from t = 0 measured exactly: with M_d 10 kg, zeta 0.5, K_d 400 N/m the tool's x displacement follows
+    M e'' + D e' + K e = F's closed form within 5 % of its 5.8 cm peak (measured: 0.89 mm, 1.5 %, the ZOH)."""
+    mass, ratio, stiffness, push = 10.0, 0.5, 400.0, 20.0
+    damping = 2.0 * ratio * np.sqrt(mass * stiffness)
+    dynamics = RigidBodyDynamics(KR5, substeps=10)
+    impedance = Impedance(
+        dynamics, TOOL, BASE, [stiffness] * 3 + [50.0] * 3, [damping] * 3 + [10.0] * 3, [mass] * 3 + [0.5] * 3
+    )
+    kinematics, start = start_pose()
+    x0 = start.position[0]
+    q, qd, contact_data = PRESS_START.copy(), np.zeros(6), KR5.model.createData()
+    wrench, moved = np.array([push, 0.0, 0.0, 0.0, 0.0, 0.0]), []
+    for _ in range(300):
+        kinematics.update(q)
+        moved.append(kinematics.placement(TOOL).translation[0] - x0)
+        tau = impedance.torque(kinematics, start, qd, np.zeros(6), wrench)
+        for _ in range(dynamics.substeps):
+            jacobian = pin.computeFrameJacobian(KR5.model, contact_data, q, TOOL, pin.LOCAL_WORLD_ALIGNED)
+            q, qd = dynamics.substep(q, qd, tau + jacobian.T @ wrench, DT / dynamics.substeps)
+    e = second_order_step(mass, damping, stiffness, push, np.arange(300) * DT)
+    deviation = np.abs(np.array(moved) - e).max()
+    assert deviation <= 0.05 * e.max(), f"{deviation:.3g} m off the closed form, peak {e.max():.3g} m"
+
+
 # The closed loop against a spring plane -------------------------------------------------------
 PLANE_STIFFNESS = 1e4  # [N/m]
 

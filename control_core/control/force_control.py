@@ -328,13 +328,31 @@ class ReferenceShaping:
 
 
 class Impedance:
-    r"""tau = J^T (K x~ + D x~' - f_ref) + g(q), K and D diagonal in the task frame (see the module).
+    r"""Impedance on the effort interface, K and D diagonal in the task frame (see the module).
+
+    Without `mass`: tau = J^T (K x~ + D x~' - f_ref) + g(q), the robot's own inertia stays.
+    With `mass` M_d (inertia shaping, operational space; Siciliano-Villani 9.3, Hogan 1985): with
+    H the joint-space inertia, Lambda = (J H^-1 J^T)^-1 and the measured wrench f_m,
+
+        F   = Lambda (xdd_d - Jdot qd) + Lambda M_d^-1 (D x~' + K x~ - f_ref) + (Lambda M_d^-1 - I) f_m,
+        tau = J^T F + C(q, qd) qd + g(q) + D_q qd + F_c tanh(qd / v_eps),
+
+    the last two the model's joint losses (RigidBodyDynamics.losses). Into H qdd + C qd + g + losses
+    = tau + J^T f_m it gives xdd = J qdd + Jdot qd = xdd_d + M_d^-1 (D x~' + K x~ - f_ref + f_m): with
+    e = x - x_d, M_d e'' + D e' + K e = f_m - f_ref, the admittance's model. M_d, D, K are diagonal in
+    the task frame. Without a fresh sensor wrench f_m is taken as 0 (the apparent inertia is then Lambda).
+
+    `force_loop` (a ReferenceShaping with a ForcePI, inertia shaping on) closes the notes' direct force
+    control around the shaped impedance: along its axes the PI moves the reference until f_m = f_ref
+    (the impedance is the inner motion loop), along the others the impedance holds the pose reference.
 
     Args:
-        dynamics: the robot's rigid-body dynamics (g(q) from pinocchio).
+        dynamics: the robot's rigid-body dynamics (pinocchio).
         end_effector: the frame id of the controlled point.
         control_frame: the task frame's id.
         stiffness: K_p per axis [N/m, N m/rad], >= 0. damping: K_d per axis [N s/m, N m s/rad], >= 0.
+        mass: M_d per axis [kg, kg m^2], > 0; None: no inertia shaping.
+        force_loop: the force-controlled axes' PI around the shaped impedance; None: none.
     """
 
     def __init__(
@@ -344,12 +362,18 @@ class Impedance:
         control_frame: int,
         stiffness: object,
         damping: object,
+        mass: object | None = None,
+        force_loop: ReferenceShaping | None = None,
     ) -> None:
         self.dynamics = dynamics
         self.end_effector = end_effector
         self.control_frame = control_frame
         self.stiffness = _six("impedance.stiffness", stiffness)
         self.damping = _six("impedance.damping", damping)
+        self.mass = None if mass is None else _six("impedance.mass", mass, 1e-9)
+        if force_loop is not None and self.mass is None:
+            raise ValueError("impedance.force_axes needs inertia shaping (impedance.mass > 0)")
+        self.force_loop = force_loop
 
     def _gain(self, rotation: np.ndarray, diagonal: np.ndarray) -> np.ndarray:
         gain = np.zeros((6, 6))
@@ -367,14 +391,52 @@ class Impedance:
         return pose_error, twist - kinematics.jacobian(self.end_effector) @ qd
 
     def torque(
-        self, kinematics: Kinematics, reference: PoseReference, qd: np.ndarray, desired: np.ndarray
+        self,
+        kinematics: Kinematics,
+        reference: PoseReference,
+        qd: np.ndarray,
+        desired: np.ndarray,
+        measured: np.ndarray | None = None,
     ) -> np.ndarray:
-        """tau [N m] at the snapshot's q and the measured qd; desired: f_ref world-aligned at the end effector."""
+        """tau [N m] at the snapshot's q and the measured qd; desired f_ref and measured f_m (None: not fresh)
+        world-aligned at the end effector (f_m is used with inertia shaping only)."""
         rotation = kinematics.placement(self.control_frame).rotation
         pose_error, rate_error = self.error(kinematics, reference, qd)
         wrench = self._gain(rotation, self.stiffness) @ pose_error + self._gain(rotation, self.damping) @ rate_error
         jacobian = kinematics.jacobian(self.end_effector)
-        return jacobian.T @ (wrench - desired) + self.dynamics.gravity(kinematics.q)
+        if self.mass is None:
+            return jacobian.T @ (wrench - desired) + self.dynamics.gravity(kinematics.q)
+        return self._shaped_torque(kinematics.q, qd, jacobian, rotation, reference, wrench - desired, measured)
+
+    def _shaped_torque(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        jacobian: np.ndarray,
+        rotation: np.ndarray,
+        reference: PoseReference,
+        spring_damper: np.ndarray,
+        measured: np.ndarray | None,
+    ) -> np.ndarray:
+        model, data = self.dynamics.model, self.dynamics.data
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        pin.updateFramePlacements(model, data)
+        jacobian_rate = pin.getFrameJacobianTimeVariation(model, data, self.end_effector, pin.LOCAL_WORLD_ALIGNED)
+        inertia = self.dynamics.mass_matrix(q)
+        task_inertia = np.linalg.inv(jacobian @ np.linalg.solve(inertia, jacobian.T))  # Lambda
+        shaping = task_inertia @ np.linalg.inv(self._gain(rotation, self.mass))  # Lambda M_d^-1
+        acceleration = np.concatenate((reference.linear_acceleration, reference.angular_acceleration))
+        force = task_inertia @ (acceleration - jacobian_rate @ qd) + shaping @ spring_damper
+        if measured is not None:
+            force += shaping @ measured - measured
+        return jacobian.T @ force + self.dynamics.nonlinear_effects(q, qd) + self.dynamics.losses(qd)
+
+    def reset(self) -> None:
+        """A new state stream: the force loop (if any) starts from rest."""
+        if self.force_loop is not None:
+            self.force_loop.reset()
 
     def __repr__(self) -> str:
-        return f"Impedance(K_p={self.stiffness.tolist()}, K_d={self.damping.tolist()})"
+        shaped = "" if self.mass is None else f", M_d={self.mass.tolist()}"
+        loop = "" if self.force_loop is None else f", force loop {self.force_loop.law!r}"
+        return f"Impedance(K_p={self.stiffness.tolist()}, K_d={self.damping.tolist()}{shaped}{loop})"

@@ -1,7 +1,9 @@
 """The controller's cycle with a force part (notes 001), the same for the node and the core loop.
 
     admittance, hybrid:  reference <- the compliant reference (ReferenceShaping), then the ControllerStep
-    impedance:           tau = J^T (K x~ + D x~' - f_ref) + g(q), the step's law only reports r
+    impedance:           tau = J^T (K x~ + D x~' - f_ref) + g(q), the step's law only reports r; with
+                         impedance.mass the operational-space law shaping the inertia to M_d, and with
+                         impedance.force_axes a PI force loop moving its reference along those axes
     none:                the ControllerStep as it is
 
 The measured wrench comes as the sensor gives it, [f; mu] in its frame at its origin, and is
@@ -96,10 +98,14 @@ class ForceControlledStep:
         target = np.zeros(6) if desired is None else self.in_world_axes(kinematics, desired)
         sensed = None if measured is None else self.at_end_effector(kinematics, measured)
         if self.impedance is not None:
-            tau = self.impedance.torque(kinematics, reference, qd, target)
+            loop = self.impedance.force_loop
+            if loop is not None:
+                reference, self.last_sample = loop.shape(kinematics, reference, sensed, target)
+            else:  # impedance needs no sensor; the wrench is reported when there is one
+                stale = sensed is None
+                self.last_sample = ForceSample(np.zeros(6) if stale else sensed, target, np.zeros(6), stale)
+            tau = self.impedance.torque(kinematics, reference, qd, target, sensed)
             task_value = self.step.law.task.evaluate(kinematics, reference).value
-            stale = sensed is None  # impedance needs no sensor; the wrench is reported when there is one
-            self.last_sample = ForceSample(np.zeros(6) if stale else sensed, target, np.zeros(6), stale)
             return CycleResult(tau, qd, task_value, 1.0, None, None)
         if self.shaping is not None:
             reference, self.last_sample = self.shaping.shape(kinematics, reference, sensed, target)
@@ -137,13 +143,7 @@ def build_force_part(robot: RobotModel, values: dict[str, Any]) -> ReferenceShap
         raise ValueError(f"control.frame.id: {error}") from error
     dt = values["command_period"]
     if mode == "impedance":
-        return Impedance(
-            RigidBodyDynamics(robot),
-            end_effector,
-            control_frame,
-            values["impedance.stiffness"],
-            values["impedance.damping"],
-        )
+        return build_impedance(robot, values, end_effector, control_frame, dt)
     if mode == "admittance":
         law: AxisFilter = Admittance(
             values["admittance.mass"],
@@ -161,3 +161,34 @@ def build_force_part(robot: RobotModel, values: dict[str, Any]) -> ReferenceShap
             values["hybrid.max_velocity"],
         )
     return ReferenceShaping(law, end_effector, control_frame)
+
+
+def build_impedance(
+    robot: RobotModel, values: dict[str, Any], end_effector: int, control_frame: int, dt: float
+) -> Impedance:
+    """The impedance: impedance.mass all 0 keeps the robot's inertia, all > 0 shapes it to M_d; impedance.force_axes
+    puts a PI force loop (the hybrid.* gains) on those axes around the shaped impedance."""
+    mass = np.asarray(values["impedance.mass"], dtype=float)
+    force_axes = list(values["impedance.force_axes"])
+    if mass.shape == (6,) and np.any(mass == 0.0) and not np.all(mass == 0.0):
+        raise ValueError(f"impedance.mass must be all 0 (no inertia shaping) or all > 0, got {mass.tolist()}")
+    shaped = None if mass.shape == (6,) and np.all(mass == 0.0) else mass
+    loop = None
+    if any(force_axes):
+        pi = ForcePI(
+            values["hybrid.proportional_gain"],
+            values["hybrid.integral_gain"],
+            force_axes,
+            dt,
+            values["hybrid.max_velocity"],
+        )
+        loop = ReferenceShaping(pi, end_effector, control_frame)
+    return Impedance(
+        RigidBodyDynamics(robot),
+        end_effector,
+        control_frame,
+        values["impedance.stiffness"],
+        values["impedance.damping"],
+        shaped,
+        loop,
+    )
