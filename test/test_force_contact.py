@@ -154,3 +154,74 @@ def _tool_x(q: np.ndarray) -> float:
     kinematics = Kinematics(KR5)
     kinematics.update(q)
     return float(kinematics.placement(TOOL).translation[0])
+
+
+def test_an_external_wrench_step_moves_the_shaped_impedance_as_its_second_order_response(graph):
+    """robot_sim's external_wrench of 20 N along base x in free space on the effort interface (the KR5's
+    dynamics, its wrist sensor): impedance with inertia shaping, M_d 10 kg, zeta 0.5, K_d 400 N/m along the
+    linear axes. From the first state whose sensor wrench has the push, the tool's x displacement follows
+    M e'' + D e' + K e = F's closed form from that state's (e, e') within 5 % of the 5.8 cm peak (measured
+    1.28 mm, 2.2 %). The push starts between two samples: over that one cycle the law has f_m = 0 and the
+    robot's own inertia Lambda_xx (~4 kg) takes it, so against the response from rest at the onset the tool
+    is 5.0 mm (8.7 %) off, the sensor's sampling and not the law."""
+    from test_force_control import PRESS_START
+    from test_force_graph import MASS, PUSH, RATIO, STIFFNESS
+
+    damping = 2 * RATIO * np.sqrt(MASS * STIFFNESS)
+    kinematics = Kinematics(KR5)
+    kinematics.update(PRESS_START)
+    x0 = float(kinematics.placement(TOOL).translation[0])
+    target = PoseReference(kinematics.placement(TOOL).translation.copy(), kinematics.placement(TOOL).rotation.copy())
+    graph.add(
+        KinematicControllerNode,
+        use_sim_time=True,
+        end_effector_frame="tool0",
+        output_interface="effort",
+        force_control="impedance",
+        **{
+            "impedance.mass": [MASS] * 3 + [0.5] * 3,
+            "impedance.stiffness": [STIFFNESS] * 3 + [50.0] * 3,
+            "impedance.damping": [damping] * 3 + [10.0] * 3,
+        },
+    )
+    helper = graph.node("push")
+    poses = helper.create_publisher(PoseStamped, "target_pose", 10)
+    graph.spin_until(lambda: poses.get_subscription_count() > 0, 10, "the target_pose subscription")
+    poses.publish(pose_stamped(target, 0, "base_link"))
+    sensed: dict[int, float] = {}
+    states: list[tuple[int, float, float]] = []
+
+    def on_state(message: JointState) -> None:
+        state = Kinematics(KR5)
+        state.update(np.array(message.position))
+        velocity = state.jacobian(TOOL)[0] @ np.array(message.velocity)
+        states.append((time_ns(message.header.stamp), state.placement(TOOL).translation[0] - x0, velocity))
+
+    force = lambda m: np.linalg.norm([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])  # noqa: E731
+    helper.create_subscription(
+        WrenchStamped, "wrench", lambda m: sensed.__setitem__(time_ns(m.header.stamp), force(m)), 100
+    )
+    helper.create_subscription(JointState, "joint_states", on_state, 100)
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    push = helper.create_publisher(WrenchStamped, "external_wrench", 10)
+    graph.spin_until(lambda: push.get_subscription_count() > 0 and sim.sim.steps > 20, 10, "the sim running")
+    push.publish(wrench_stamped(np.array([PUSH, 0, 0, 0, 0, 0]), "base_link", 0))
+    graph.spin_until(lambda: sim.sim.push is not None, 10, "the push")
+    graph.spin_until(lambda: len(states) >= sim.sim.steps + 1 and sim.sim.steps >= 340, 60, "320 steps with the push")
+    stamps, moved, velocity = (np.array(column) for column in zip(*states, strict=True))
+    first = int(np.argmax([sensed.get(stamp, 0.0) > PUSH / 2 for stamp in stamps]))
+    assert first > 0 and np.all(np.abs(moved[: first - 1]) < 1e-6)  # at rest until the step before
+    t = (stamps[first : first + 300] - stamps[first]) * 1e-9
+    e = free_and_forced_response(MASS, damping, STIFFNESS, PUSH, moved[first], velocity[first], t)
+    deviation = np.abs(moved[first : first + 300] - e).max()
+    assert deviation <= 0.05 * e.max(), f"{deviation:.3g} m off the closed form, peak {e.max():.3g} m"
+
+
+def free_and_forced_response(
+    mass: float, damping: float, stiffness: float, force: float, e0: float, v0: float, t: np.ndarray
+) -> np.ndarray:
+    """e(t) of M e'' + D e' + K e = F from e(0) = e0, e'(0) = v0 (distinct characteristic roots r1, r2):
+    e = F/K + c1 e^{r1 t} + c2 e^{r2 t} with c1 + c2 = e0 - F/K, r1 c1 + r2 c2 = v0."""
+    r1, r2 = np.roots([mass, damping, stiffness]).astype(complex)
+    c1, c2 = np.linalg.solve(np.array([[1.0, 1.0], [r1, r2]]), np.array([e0 - force / stiffness, v0], dtype=complex))
+    return (force / stiffness + c1 * np.exp(r1 * t) + c2 * np.exp(r2 * t)).real
