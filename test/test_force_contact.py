@@ -230,10 +230,12 @@ def free_and_forced_response(
 def test_impedance_with_a_force_loop_presses_the_table_with_10_n_and_slides_along_it(graph):
     """The same press on the effort interface (the KR5's dynamics): the shaped impedance (M_d 5 kg, K_d 2e4 N/m,
     critically damped, on the linear axes) as the inner motion loop, z force-controlled by the hybrid.* PI moving
-    its reference. Measured (load ~12): contact at 1.24 s, peak 11.49 N, |f_z - 10| < 0.1 N 0.15 s later; sliding
-    0.2 m at 5 cm/s: |f_z - 10| <= 0.0002 N, path error 0.25 mm (the table's 5 N friction over K_x: in the
-    model, e = f_m / K), friction -5.0 N along x. Without the force loop (impedance only): 0.68 N, 2.0 mm."""
-    history, reference = run(graph, 0.0, **IMPEDANCE_PRESS)
+    its reference (config/kinematic_controller_press_impedance.yaml). Measured (load ~12): contact at 1.24 s,
+    peak 11.49 N, |f_z - 10| < 0.1 N 0.15 s later; sliding 0.2 m at 5 cm/s: |f_z - 10| <= 0.0002 N, path error
+    0.25 mm (the table's 5 N friction over K_x: in the model, e = f_m / K), friction -5.0 N along x. Without the
+    force loop (impedance only): 0.68 N, 2.0 mm."""
+    impedance = CONFIG.with_name("kinematic_controller_press_impedance.yaml").read_text()
+    history, reference = run(graph, 0.0, **yaml.safe_load(impedance)["kinematic_controller"]["ros__parameters"])
     time, x, fx, fz = history[:, 0], history[:, 1], history[:, 4], history[:, 6]
     contact = time[np.argmax(fz > 0.05)]
     reached = time[np.argmax(np.abs(fz - 10.0) < 0.1)]
@@ -243,15 +245,3 @@ def test_impedance_with_a_force_loop_presses_the_table_with_10_n_and_slides_alon
     assert np.abs(fz[sliding] - 10.0).max() < 0.1, f"f_z off by {np.abs(fz[sliding] - 10.0).max():.3g} N"
     assert path_error.max() < 1e-3, f"path error {path_error.max() * 1e3:.3g} mm"
     assert np.nanmean(fx[sliding]) == pytest.approx(-5.0, rel=0.05)  # the table's friction, mu f_n
-
-
-#: K_d [N/m] of the press's linear axes: the friction's path error is f / K_d.
-PRESS_STIFFNESS = 2e4
-IMPEDANCE_PRESS = {
-    "output_interface": "effort",
-    "force_control": "impedance",
-    "impedance.mass": [5.0, 5.0, 5.0, 0.5, 0.5, 0.5],
-    "impedance.stiffness": [PRESS_STIFFNESS] * 3 + [200.0] * 3,
-    "impedance.damping": [2 * np.sqrt(5.0 * PRESS_STIFFNESS)] * 3 + [20.0] * 3,
-    "impedance.force_axes": [False, False, True, False, False, False],
-}

@@ -158,8 +158,16 @@ def test_bad_wrenches_are_refused_with_a_reason_and_counted(graph, topic, frame,
         ({"force_control": "admittance", "task": "joint"}, "needs a pose task"),
         ({"force_control": "hybrid", "control.frame.id": "moon"}, "control.frame.id"),
         ({"force_control": "admittance", "admittance.mass": [1.0] * 5}, "admittance.mass"),
+        (
+            {"force_control": "impedance", "output_interface": "effort", "impedance.mass": [5.0] * 3 + [0.0] * 3},
+            "all 0 .no inertia shaping. or all > 0",
+        ),
+        (
+            {"force_control": "impedance", "output_interface": "effort", "impedance.force_axes": ON},
+            "force_axes needs inertia shaping",
+        ),
     ],
-    ids=["impedance_on_velocity", "joint_task", "unknown_task_frame", "five_masses"],
+    ids=["impedance_on_velocity", "joint_task", "unknown_task_frame", "five_masses", "some_masses", "loop_unshaped"],
 )
 def test_force_parameters_that_cannot_work_are_refused_whole(graph, values, reason):
     with pytest.raises(ValueError, match=reason):

@@ -51,7 +51,9 @@ x~' = [v_d; omega_d] - J qd,
 J the end effector's geometric Jacobian (world-aligned) and g(q) pinocchio's gravity. At rest
 against the environment, tau = g - J^T f_m gives f_m = f_ref + K x~ (kineto-static duality
 tau = J^T gamma): on an axis with zero stiffness the contact wrench is f_ref. The robot's own
-inertia stays (no inertia shaping).
+inertia stays. With M_d (`impedance.mass`) the operational-space law shapes it, using the sensor:
+M_d e'' + D e' + K e = f_m - f_ref for e = x - x_d, the admittance's model on the effort interface
+(see Impedance); a ForcePI on `impedance.force_axes` then moves its reference as in hybrid control.
 """
 
 from __future__ import annotations
