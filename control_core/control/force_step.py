@@ -170,6 +170,8 @@ def build_impedance(
     puts a PI force loop (the hybrid.* gains) on those axes around the shaped impedance."""
     mass = np.asarray(values["impedance.mass"], dtype=float)
     force_axes = list(values["impedance.force_axes"])
+    if len(force_axes) != 6:
+        raise ValueError(f"impedance.force_axes must be 6 booleans (axes x, y, z, rx, ry, rz), got {force_axes}")
     if mass.shape == (6,) and np.any(mass == 0.0) and not np.all(mass == 0.0):
         raise ValueError(f"impedance.mass must be all 0 (no inertia shaping) or all > 0, got {mass.tolist()}")
     shaped = None if mass.shape == (6,) and np.all(mass == 0.0) else mass
