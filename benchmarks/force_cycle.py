@@ -3,7 +3,8 @@
 Each row times one controller cycle as the node runs it per joint_states, after
 `Kinematics.update(q)` (untimed): the plain ControllerStep on the velocity interface, and
 ForceControlledStep with admittance, hybrid (both shaping the pose reference, then the same
-step) and impedance (tau = J^T (K x~ + D x~' - f_ref) + g(q) on the effort interface). A
+step), impedance (tau = J^T (K x~ + D x~' - f_ref) + g(q) on the effort interface) and the shaped
+impedance (operational space, Lambda from crba, Jdot qd, C qd + g, with a force loop on z). A
 sensor wrench in tool0's axes and a wrench reference in base_link's come with every cycle.
 Configurations are random within the joint limits; each cycle timed alone, gc off.
 
@@ -69,6 +70,21 @@ def run() -> dict[str, Any]:
         tool,
         impedance=Impedance(dynamics, tool, base, [500.0] * 3 + [5.0] * 3, [20.0] * 3 + [0.2] * 3),
     )
+    shaped = ForceControlledStep(
+        ControllerStep(law(), EffortOutput(DT, ComputedTorqueControl(dynamics, 400.0, 40.0))),
+        tool,
+        impedance=Impedance(
+            dynamics,
+            tool,
+            base,
+            [2e4] * 3 + [200.0] * 3,
+            [632.5] * 3 + [20.0] * 3,
+            [5.0] * 3 + [0.5] * 3,
+            ReferenceShaping(
+                ForcePI([2e-3] * 6, [1e-2] * 6, [False, False, True, False, False, False], DT), tool, base
+            ),
+        ),
+    )
     rows = [
         measure(
             "plain ControllerStep.compute (velocity)",
@@ -94,6 +110,13 @@ def run() -> dict[str, Any]:
         measure(
             "impedance ForceControlledStep.compute (effort)",
             lambda _: impedance.compute(kinematics, reference, 0.0, velocity, measured, desired),
+            configurations,
+            WARMUP,
+            kinematics.update,
+        ),
+        measure(
+            "shaped impedance + force loop ForceControlledStep.compute (effort)",
+            lambda _: shaped.compute(kinematics, reference, 0.0, velocity, measured, desired),
             configurations,
             WARMUP,
             kinematics.update,
