@@ -76,9 +76,16 @@ def _unit_rotation(coefficients: np.ndarray) -> np.ndarray:
     return pin.Quaternion(coefficients / norm).toRotationMatrix()
 
 
+_ORIGIN = np.zeros(3)
+
+
 def _quaternion_coefficients(rotation: np.ndarray) -> list[float]:
-    """(x, y, z, w) of R's unit quaternion."""
-    return pin.Quaternion(rotation).coeffs().tolist()
+    """(x, y, z, w) of R's unit quaternion.
+
+    Through SE3ToXYZQUAT, which gives pin.Quaternion(R)'s very numbers: building a
+    pin.Quaternion from a 3x3 matrix leaks 80 bytes a call in pin 4.1.0 (the soak's memory
+    growth, one call per reference sample)."""
+    return pin.SE3ToXYZQUAT(pin.SE3(rotation, _ORIGIN))[3:].tolist()
 
 
 def quaternion_from_rotation(rotation: np.ndarray) -> Quaternion:
