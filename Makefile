@@ -28,8 +28,13 @@ $(STAMP): requirements.txt requirements-test.txt requirements-interfaces.txt set
 demo: $(STAMP)
 	$(PY) -m graph_tools.demo --output results/example1
 
+# pytest-xdist workers for `make test`: more than the 2 cores, as the process tests mostly wait
+# (discovery, real time). The tests marked `serial` run with no other beside them
+# (test/conftest.py). `make test TEST_WORKERS=0` runs the suite serially, in one process.
+TEST_WORKERS ?= 4
+
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -221,6 +221,7 @@ def test_the_command_lines_exit_2_in_one_line_on_a_broken_bag(tmp_path):
 
 # (a) kill -9 of a recording --------------------------------------------------------------
 @pytest.mark.process
+@pytest.mark.serial  # the states lost are judged against 1 s of a 100 Hz stream in wall time
 def test_after_a_kill_9_bag_repair_recovers_all_but_the_last_second(tmp_path):
     bag, repaired = tmp_path / "bag", tmp_path / "repaired"
     rclpy.init()

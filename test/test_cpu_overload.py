@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from fault_graph import DT, FaultGraph
 
-pytestmark = [pytest.mark.process, pytest.mark.soak]
+#: serial: the CPU hog is the only load; under pytest-xdist no other test runs beside it.
+pytestmark = [pytest.mark.process, pytest.mark.soak, pytest.mark.serial]
 
 HOG = 10.0  # [s]
 #: A busy loop that ends by itself after HOG seconds (and is killed in the teardown anyway).

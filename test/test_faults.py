@@ -19,7 +19,8 @@ from rosbags.typesys import Stores, get_typestore
 from graph_tools.examples import trajectory_for
 from graph_tools.processes import ros_args
 
-pytestmark = pytest.mark.process
+#: serial: the stop, the gaps between commands and the commands after a kill are judged in wall time.
+pytestmark = [pytest.mark.process, pytest.mark.serial]
 
 #: The watchdog trips on the first sim step more than command_timeout after the last command;
 #: 0.5 s more covers the timer jitter, the delivery of the last command and of the stopped

@@ -16,7 +16,8 @@ from control_core.time import seconds
 from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from ros_adapters.messages import time_ns
 
-pytestmark = pytest.mark.process
+#: serial: each run must converge within a bound of the sim's real-time stamps.
+pytestmark = [pytest.mark.process, pytest.mark.serial]
 
 EXAMPLE = EXAMPLES["example1_linear"]
 

@@ -94,6 +94,7 @@ def test_a_path_trace_skips_points_closer_than_its_resolution():
     assert trace.add(np.array([2 * PATH_RESOLUTION, 0, 0])) and trace.array().shape == (2, 3)
 
 
+@pytest.mark.serial  # the export is judged in wall time (under 2 s)
 def test_the_exported_html_is_self_contained_and_animates_the_run(tmp_path):
     robot, run = kr5_run()
     start = time.monotonic()

@@ -18,6 +18,10 @@ from control_core.references.pose_reference import PoseReference
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped
 
+#: serial: the holds are judged by their count of states in a window of wall time, the stop short
+#: of the target by a watchdog trip within ~40 ms of command_timeout.
+pytestmark = pytest.mark.serial
+
 COMMAND_TIMEOUT = 0.1  # [s], the default
 HOLD = 0.5  # [s] the target is watched for once reached
 #: The issue's command: `ros2 topic pub --once /position_commands ... "{data: [0.57,-1.57,0,0,0,0]}"`

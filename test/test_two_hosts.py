@@ -31,7 +31,8 @@ from control_core.model.robot_model import Kinematics, RobotModel
 from graph_tools.examples import EXAMPLES, controller_for, trajectory_for
 from graph_tools.processes import find_executable, ros_args
 
-pytestmark = pytest.mark.process
+#: serial: the robot must stop within STOP_BOUND of the partition, in wall time.
+pytestmark = [pytest.mark.process, pytest.mark.serial]
 
 EXAMPLE = EXAMPLES["example1_linear"]
 KR5 = RobotModel.shipped("kuka_kr5")

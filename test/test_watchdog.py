@@ -22,6 +22,9 @@ from control_core.references.pose_reference import PoseReference
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped, time_ns
 
+#: serial: the trip is judged within a few periods of wall time, the hold by its count of states.
+pytestmark = pytest.mark.serial
+
 COMMAND_TIMEOUT = 0.1  # [s]
 DT = 0.01  # [s], the sim's step and the command period
 STREAM = 0.3  # [s] of commands before the stream stops
