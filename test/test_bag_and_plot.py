@@ -207,7 +207,7 @@ def test_the_demo_converges_and_writes_its_results(tmp_path):
         cwd=REPO,
         capture_output=True,
         text=True,
-        timeout=90,
+        timeout=180,  # a hang guard: 46 s serially on a loaded machine, 80 s with four xdist workers beside it
     )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "converged: every |r_i| < 0.001 after" in result.stdout

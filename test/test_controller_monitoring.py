@@ -18,9 +18,13 @@ from control_core.model.robot_model import Kinematics, RobotModel
 from graph_tools.examples import EXAMPLES
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
+from ros_adapters.messages import time_ns
 from task_publishers.constant_pose import ConstantPosePublisherNode
 
 EXAMPLE = EXAMPLES["example1_linear"]
+#: [s] a hang guard on the lockstep runs, not a judgement: 4000 steps took 45 s serially on a
+#: loaded machine and 61 s with four xdist workers beside them.
+LOCKSTEP_GUARD = 180.0
 KR5 = RobotModel.shipped("kuka_kr5")
 
 
@@ -28,7 +32,7 @@ def run_example_1(graph, cycles: int, sim_dt: float = EXAMPLE.sim["dt"], **contr
     sim = graph.add(RobotSimNode, mode="lockstep", **{**EXAMPLE.sim, "dt": sim_dt})
     node = graph.add(KinematicControllerNode, use_sim_time=True, **{**EXAMPLE.controller, **controller})
     graph.add(ConstantPosePublisherNode, use_sim_time=True, **EXAMPLE.publisher_parameters)
-    graph.spin_until(lambda: sim.sim.steps >= cycles, 60, f"{cycles} lockstep steps")
+    graph.spin_until(lambda: sim.sim.steps >= cycles, LOCKSTEP_GUARD, f"{cycles} lockstep steps")
     return node, sim
 
 
@@ -63,17 +67,21 @@ REACH_START = [1.57, -1.57, 0.0, 1.2, 0.9, 2.0]
 
 def run_recording_joint_states(cycles: int, **controller) -> np.ndarray:
     """Example 1's offset for the position task from REACH_START at 1 kHz in lockstep, in a graph
-    of its own: q_k of every joint_states the sim published, shape (cycles + 1, 6)."""
-    positions: list[np.ndarray] = []
+    of its own: q_k of every joint_states the sim published, shape (cycles + 1, 6), one per stamp:
+    the sim repeats q_0 while it waits for the first command (0.25 s, more on a loaded machine)."""
+    positions: dict[int, np.ndarray] = {}
     with Graph() as graph:
         graph.node("monitor").create_subscription(
-            JointState, "joint_states", lambda message: positions.append(np.array(message.position)), 10000
+            JointState,
+            "joint_states",
+            lambda message: positions.setdefault(time_ns(message.header.stamp), np.array(message.position)),
+            10000,
         )
         sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", dt=0.001, initial_positions=REACH_START)
         graph.add(KinematicControllerNode, use_sim_time=True, **{**EXAMPLE.controller, **controller})
         graph.add(ConstantPosePublisherNode, use_sim_time=True, **EXAMPLE.publisher_parameters)
-        graph.spin_until(lambda: sim.sim.steps >= cycles and len(positions) > cycles, 60, f"{cycles} steps")
-    return np.array(positions[: cycles + 1])
+        graph.spin_until(lambda: sim.sim.steps >= cycles and len(positions) > cycles, LOCKSTEP_GUARD, f"{cycles} steps")
+    return np.array([positions[stamp] for stamp in sorted(positions)][: cycles + 1])
 
 
 def position_errors(positions: np.ndarray) -> np.ndarray:

@@ -33,7 +33,7 @@ def test_example_3_through_the_lockstep_graph_equals_uaibot_at_every_step(graph)
         graph.executor.add_node(node)
     controller = graph.nodes[-2]
     assert controller.get_parameter("hands_apart.type").value == "relative_position"
-    graph.spin_until(lambda: sim.sim.steps >= CYCLES, 120, f"{CYCLES} lockstep steps")
+    graph.spin_until(lambda: sim.sim.steps >= CYCLES, 240, f"{CYCLES} lockstep steps")  # a hang guard: 90 s seen
     graph.spin_until(lambda: len(states) > CYCLES, 10, "the last state")
     positions = np.array([states[k * sim.sim.dt_ns] for k in range(CYCLES + 1)])
     expected = uaibot_reference.example_3(lambda r: uaibot_reference.linear_F(r, K=5.0))

@@ -51,6 +51,8 @@ TOOLS = {
     "swing_up_plot": ("robot", "PNG"),
 }
 FORBIDDEN = 97
+#: [s] a hang guard on each --help: 15 s serially on a loaded machine, over 20 s with four xdist workers.
+HELP_GUARD = 60
 NO_ROS = f"""
 import sys
 import rclpy
@@ -95,7 +97,7 @@ def test_every_console_script_is_covered():
 def test_the_guard_stops_a_script_that_starts_ros(no_ros_environment):
     """A node started under the guard (no --help) ends with the guard's status, not by running on."""
     result = subprocess.run(
-        [executable("robot_sim")], env=no_ros_environment, capture_output=True, text=True, timeout=20
+        [executable("robot_sim")], env=no_ros_environment, capture_output=True, text=True, timeout=HELP_GUARD
     )
     assert result.returncode == FORBIDDEN, result.stderr
 
@@ -104,7 +106,7 @@ def test_the_guard_stops_a_script_that_starts_ros(no_ros_environment):
 @pytest.mark.parametrize(("name", "flag"), [(name, "--help") for name in sorted(SCHEMAS)] + [("bag_record", "-h")])
 def test_a_node_prints_its_parameters_and_topics_and_exits(no_ros_environment, name, flag):
     result = subprocess.run(
-        [executable(name), flag], env=no_ros_environment, capture_output=True, text=True, timeout=20
+        [executable(name), flag], env=no_ros_environment, capture_output=True, text=True, timeout=HELP_GUARD
     )
     assert result.returncode == 0, result.stderr
     text = result.stdout
@@ -128,7 +130,7 @@ def test_a_node_prints_its_parameters_and_topics_and_exits(no_ros_environment, n
 @pytest.mark.parametrize("name", sorted(TOOLS))
 def test_a_tool_says_what_it_reads_and_writes(no_ros_environment, name):
     result = subprocess.run(
-        [executable(name), "--help"], env=no_ros_environment, capture_output=True, text=True, timeout=20
+        [executable(name), "--help"], env=no_ros_environment, capture_output=True, text=True, timeout=HELP_GUARD
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith(f"usage: {name} ")
