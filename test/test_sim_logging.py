@@ -40,8 +40,19 @@ def test_robot_sim_logs_its_transitions_once_and_its_steps_at_debug(graph, tmp_p
                 30,
                 "robot_sim's state and its command subscriptions",
             )
+            # The probe can see the sim's subscription before the sim has matched the probe's
+            # publisher, and a command sent in between is lost: repeat it until the sim logs
+            # its refusal, then send the rest, so at least BAD_REPEATS reach it.
+            sent = 0
+            deadline = time.monotonic() + 10.0
+            while "velocity command has 0 values" not in log.read_text(errors="replace"):
+                assert time.monotonic() < deadline, "robot_sim never logged the refused empty command"
+                velocity.publish(Float64MultiArray(data=[]))
+                sent += 1
+                graph.spin_for(0.05)
             for _ in range(BAD_REPEATS):
                 velocity.publish(Float64MultiArray(data=[]))
+                sent += 1
             stream_end = time.monotonic() + 0.3
             while time.monotonic() < stream_end:
                 velocity.publish(Float64MultiArray(data=[0.1] * 6))
@@ -68,12 +79,12 @@ def test_robot_sim_logs_its_transitions_once_and_its_steps_at_debug(graph, tmp_p
     steps = ours("DEBUG", "t = ")
     assert len(steps) > 10, f"{len(steps)} per-step debug lines"
     refused = ours("WARN", "command refused: velocity: velocity command has 0 values")
-    assert len(refused) == 1, f"{BAD_REPEATS} identical bad commands logged {len(refused)} times"
+    assert len(refused) == 1, f"{sent} identical bad commands logged {len(refused)} times"
     assert len(ours("INFO", "interface: velocity -> position")) == 1
     assert len(ours("WARN", "the watchdog stops the robot")) == 1
     assert len(ours("INFO", "watchdog cleared by a position command")) == 1
     assert len(ours("INFO", "parameter command_timeout: 0.1 -> 0.2")) == 1
-    print(f"{len(steps)} debug step lines, 1 refusal line for {BAD_REPEATS} refusals")
+    print(f"{len(steps)} debug step lines, 1 refusal line for {sent} refused commands")
 
 
 def test_a_refusal_reason_is_logged_once_then_every_repeat_period_and_floods_are_capped():
