@@ -47,7 +47,7 @@ def spin_nodes(nodes: Sequence[Node]) -> int:
     except Exception:
         # A callback that was publishing when a signal shut the context down fails on the
         # dead context (RCLError, or pybind11's RuntimeError); that is the shutdown, not a fault.
-        if rclpy.ok():
+        if not _shutting_down():
             raise
     finally:
         executor.shutdown()
@@ -55,3 +55,26 @@ def spin_nodes(nodes: Sequence[Node]) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+#: How long a failure in the spin may precede the context's shutdown and still count as caused by it.
+SHUTDOWN_GRACE = 0.5  # [s]
+
+
+def _shutting_down() -> bool:
+    """True when the default context is shut down, or is within SHUTDOWN_GRACE.
+
+    rclpy's signal handler wakes the executor and shuts the contexts down one after the other,
+    so an executor can fail on the half-destroyed entities (seen: pybind11's "Unable to convert
+    call argument") while rclpy.ok() still holds for a moment; the signal's own
+    KeyboardInterrupt may then come here too.
+    """
+    deadline = time.monotonic() + SHUTDOWN_GRACE
+    try:
+        while rclpy.ok():
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.01)
+    except KeyboardInterrupt:
+        pass
+    return True
