@@ -50,7 +50,7 @@ from joint_controllers.trajectory_server import TrajectoryServerNode
 from kinematic_controller.node import KinematicControllerNode
 from path_planning.node import PathPlannerNode
 from robot_sim.node import RobotSimNode
-from ros_adapters.node_support import load_yaml_file, params_file_problem
+from ros_adapters.node_support import init_rclpy, load_yaml_file, params_file_problem, rcl_reason
 from ros_adapters.spinning import spin_nodes
 from task_publishers.circle import CirclePublisherNode
 from task_publishers.constant_pose import ConstantPosePublisherNode
@@ -191,8 +191,8 @@ def build_nodes(entries: Sequence[NodeEntry]) -> list[Node]:
                 nodes.append(entry.build())
             except (ValueError, ParameterException) as error:
                 raise ValueError(f"{entry.label} cannot start: {error}") from error
-            except RCLError as error:  # a malformed remapping or name: rcl's reason, without its source
-                raise ValueError(f"{entry.label} cannot start: {str(error).split(', at /')[0]}") from error
+            except RCLError as error:  # a malformed remapping or name
+                raise ValueError(f"{entry.label} cannot start: {rcl_reason(error)}") from error
     except BaseException:
         for node in nodes:
             node.destroy_node()
@@ -226,10 +226,7 @@ def main(args: list[str] | None = None) -> int:
     except ContainerFileError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    try:
-        rclpy.init(args=argv)
-    except RCLError as error:  # malformed ROS arguments: rcl's reason, without its source locations
-        print(f"error: {str(error).split(', at /')[0]}", file=sys.stderr)
+    if not init_rclpy(argv):
         return 2
     try:
         nodes = build_nodes(entries)

@@ -365,6 +365,21 @@ def help_requested(argv: Sequence[str]) -> bool:
     return any(argument in ("-h", "--help") for argument in arguments)
 
 
+def rcl_reason(error: RCLError) -> str:
+    """rcl's reason for an error, without its source locations (", at /path/file.c:123")."""
+    return str(error).split(", at /")[0]
+
+
+def init_rclpy(args: Sequence[str] | None) -> bool:
+    """rclpy.init(args); False, with rcl's reason printed in one line, for malformed ROS arguments."""
+    try:
+        rclpy.init(args=args)
+    except RCLError as error:
+        print(f"error: {rcl_reason(error)}", file=sys.stderr)
+        return False
+    return True
+
+
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, schema: NodeSchema | None = None) -> int:
     """init, build the node, spin it on an EventsExecutor until shutdown, clean up.
 
@@ -383,10 +398,7 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None, sc
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         return 2
-    try:
-        rclpy.init(args=args)
-    except RCLError as error:  # malformed ROS arguments: rcl's reason, without its source locations
-        print(f"error: {str(error).split(', at /')[0]}", file=sys.stderr)
+    if not init_rclpy(args):
         return 2
     try:
         node = node_factory()
