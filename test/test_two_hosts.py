@@ -224,6 +224,9 @@ def test_example_1_across_two_hosts_converges_and_survives_a_2_s_partition(two_h
         held = [s for s in during if s[1] > stopped[1]]
         assert held and all(not np.any(s[3]) for s in held), "the robot moved while the link was down"
         commands_during = [c for c in monitor.commands if cut_wall + 0.05 < c[0] < restored_wall]
+        # The robot converged, so commands reached the sim; the monitor's own subscription to the
+        # controller (across the link) can rediscover later than the sim's, so wait for it to hear one.
+        _wait(lambda: any(c[0] > restored_wall for c in monitor.commands), 15, "a command seen after the cut", logs)
         first_after = next(c for c in monitor.commands if c[0] > restored_wall)
         q = np.array([s[2] for s in states])
         assert np.all(np.isfinite(q)) and np.all(q >= KR5.lower) and np.all(q <= KR5.upper)
