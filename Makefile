@@ -29,12 +29,14 @@ demo: $(STAMP)
 	$(PY) -m graph_tools.demo --output results/example1
 
 # pytest-xdist workers for `make test`: more than the 2 cores, as the process tests mostly wait
-# (discovery, real time). The tests marked `serial` run with no other beside them
-# (test/conftest.py). `make test TEST_WORKERS=0` runs the suite serially, in one process.
+# (discovery, real time). The tests marked `serial` run after them in a pytest of their own, so
+# no other test and no idle worker is beside them. `make test TEST_WORKERS=0` runs the rest serially too.
 TEST_WORKERS ?= 4
 
 test: $(STAMP)
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal -m 'not soak and not serial'
+	# the tests that judge real time against a bound, afterwards in one process, with nothing beside them
+	$(PY) -m pytest -m 'serial and not soak'
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
