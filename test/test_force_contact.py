@@ -108,7 +108,7 @@ def test_an_external_wrench_step_moves_the_admittance_as_its_second_order_respon
     displacement follows the closed-form response within 5 % of its 5.8 cm peak (measured in the scratch
     merge: 0.33 mm, 0.6 %)."""
     from test_force_control import PRESS_START, second_order_step
-    from test_force_graph import MASS, PUSH, RATIO, STIFFNESS, X_ONLY
+    from test_force_graph import ADMITTANCE_ALONG_X, MASS, PUSH, RATIO, STIFFNESS
 
     kinematics = Kinematics(KR5)
     kinematics.update(PRESS_START)
@@ -117,15 +117,7 @@ def test_an_external_wrench_step_moves_the_admittance_as_its_second_order_respon
     node = graph.add(
         KinematicControllerNode,
         use_sim_time=True,
-        end_effector_frame="tool0",
-        gain=20.0,
-        force_control="admittance",
-        **{
-            "admittance.selected_axes": X_ONLY,
-            "admittance.mass": [MASS] * 6,
-            "admittance.damping_ratio": [RATIO] * 6,
-            "admittance.stiffness": [STIFFNESS] * 6,
-        },
+        **ADMITTANCE_ALONG_X,
     )
     helper = graph.node("push")
     poses = helper.create_publisher(PoseStamped, "target_pose", 10)

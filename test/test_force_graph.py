@@ -59,6 +59,18 @@ class Sensor:
             self.publisher.publish(wrench_stamped(np.concatenate((force, np.zeros(3))), "tool0", stamp))
 
 
+#: The admittance both graph tests drive: M, zeta, K along base x only, on the tool.
+ADMITTANCE_ALONG_X = {
+    "end_effector_frame": "tool0",
+    "gain": 20.0,
+    "force_control": "admittance",
+    "admittance.selected_axes": X_ONLY,
+    "admittance.mass": [MASS] * 6,
+    "admittance.damping_ratio": [RATIO] * 6,
+    "admittance.stiffness": [STIFFNESS] * 6,
+}
+
+
 def start(graph, **controller):
     kinematics = Kinematics(KR5)
     kinematics.update(PRESS_START)
@@ -67,15 +79,7 @@ def start(graph, **controller):
     node = graph.add(
         KinematicControllerNode,
         use_sim_time=True,
-        end_effector_frame="tool0",
-        gain=20.0,
-        force_control="admittance",
-        **{
-            "admittance.selected_axes": X_ONLY,
-            "admittance.mass": [MASS] * 6,
-            "admittance.damping_ratio": [RATIO] * 6,
-            "admittance.stiffness": [STIFFNESS] * 6,
-        },
+        **ADMITTANCE_ALONG_X,
         **controller,
     )
     target = graph.node("target").create_publisher(PoseStamped, "target_pose", 10)
