@@ -29,6 +29,7 @@ A node's real-time options (robot_sim's and kinematic_controller's `thread_prior
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -42,38 +43,35 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from graph_tools.recording.bag_play import BagPlayer
-from graph_tools.recording.bag_record import BagRecorder
-from graph_tools.views.live_view import LiveViewNode
-from joint_controllers.lqr_node import LqrControllerNode
-from joint_controllers.trajectory_server import TrajectoryServerNode
-from kinematic_controller.node import KinematicControllerNode
-from path_planning.node import PathPlannerNode
-from robot_sim.node import RobotSimNode
 from ros_adapters.node_support import init_rclpy, load_yaml_file, params_file_problem, rcl_reason
 from ros_adapters.spinning import spin_nodes
-from task_publishers.circle import CirclePublisherNode
-from task_publishers.constant_pose import ConstantPosePublisherNode
-from task_publishers.joint_trajectory import JointTrajectoryPublisherNode
-from task_publishers.lemniscate import LemniscatePublisherNode
-from task_publishers.waypoints import WaypointsPublisherNode
 
-#: The node executables and the node class each one's main() runs.
-NODE_CLASSES: dict[str, Callable[..., Node]] = {
-    "robot_sim": RobotSimNode,
-    "kinematic_controller": KinematicControllerNode,
-    "lqr_controller": LqrControllerNode,
-    "joint_trajectory_controller": TrajectoryServerNode,
-    "path_planner": PathPlannerNode,
-    "constant_pose_publisher": ConstantPosePublisherNode,
-    "circle_publisher": CirclePublisherNode,
-    "lemniscate_publisher": LemniscatePublisherNode,
-    "waypoints_publisher": WaypointsPublisherNode,
-    "joint_trajectory_publisher": JointTrajectoryPublisherNode,
-    "bag_record": BagRecorder,
-    "bag_play": BagPlayer,
-    "live_view": LiveViewNode,
+#: The node executables and the node class each one's main() runs, as module:class. Imported only
+#: when a file names it, so a container pays no memory for the libraries of nodes it does not run
+#: (OMPL for path_planner, matplotlib and meshcat for the views).
+NODE_CLASSES: dict[str, str] = {
+    "robot_sim": "robot_sim.node:RobotSimNode",
+    "kinematic_controller": "kinematic_controller.node:KinematicControllerNode",
+    "lqr_controller": "joint_controllers.lqr_node:LqrControllerNode",
+    "joint_trajectory_controller": "joint_controllers.trajectory_server:TrajectoryServerNode",
+    "path_planner": "path_planning.node:PathPlannerNode",
+    "constant_pose_publisher": "task_publishers.constant_pose:ConstantPosePublisherNode",
+    "circle_publisher": "task_publishers.circle:CirclePublisherNode",
+    "lemniscate_publisher": "task_publishers.lemniscate:LemniscatePublisherNode",
+    "waypoints_publisher": "task_publishers.waypoints:WaypointsPublisherNode",
+    "joint_trajectory_publisher": "task_publishers.joint_trajectory:JointTrajectoryPublisherNode",
+    "bag_record": "graph_tools.recording.bag_record:BagRecorder",
+    "bag_play": "graph_tools.recording.bag_play:BagPlayer",
+    "live_view": "graph_tools.views.live_view:LiveViewNode",
 }
+
+
+def node_class(executable: str) -> Callable[..., Node]:
+    """The node class the executable's main() runs."""
+    module, name = NODE_CLASSES[executable].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
 ENTRY_KEYS = ("executable", "name", "namespace", "params_file", "parameters", "remappings")
 
 
@@ -114,7 +112,7 @@ class NodeEntry:
     def build(self) -> Node:
         """The node, built as its executable's main() builds it, with these arguments."""
         overrides = [Parameter(name, value=value) for name, value in self.parameters.items()]
-        return NODE_CLASSES[self.executable](cli_args=self.ros_arguments(), parameter_overrides=overrides)
+        return node_class(self.executable)(cli_args=self.ros_arguments(), parameter_overrides=overrides)
 
 
 def read_container_file(path: Path) -> list[NodeEntry]:
