@@ -1,6 +1,15 @@
-"""Example 1's closed loop at 1 kHz through separate processes: tick regularity and latency.
+"""Example 1's closed loop at 1 kHz through separate processes, against a bare rclpy floor.
 
-Starts, with graph_tools.processes.Process (logs in results/realtime_loop_1khz/):
+Two loops in turn, the floor first, each with the machine to itself (logs in
+results/realtime_loop_1khz/):
+- the floor: a bare rclpy 1 kHz ping-pong between two processes (rclpy_pingpong.py, run by
+  file path; nothing of this package): a "sim" wall timer publishing a KR5-sized JointState
+  built from message objects, a "controller" answering each with a 6-value Float64MultiArray;
+- ours: the three processes below.
+Both are measured by the same monitor and analysis (below), and the report sets each figure
+of ours beside the floor's with the ratio ours/floor (a table, and on each target line).
+
+Ours starts, with graph_tools.processes.Process:
 - robot_sim: mode realtime, dt 1 ms (the KR5, ideal velocity interface, limits enforced);
 - kinematic_controller: EXAMPLES['example1_linear'].controller, command_period 1 ms (wall time);
 - constant_pose_publisher: Example 1's parameters (the start pose offset by [-0.3, 0.2, -0.3]).
@@ -13,7 +22,7 @@ this rclpy's EventsExecutor fails on callbacks that take the message info). Once
 flow it freezes the start-up objects out of the collector (gc.freeze(), as run_node does),
 spins SETTLE seconds and records DURATION seconds into preallocated arrays: per message the
 monitor's receive time (perf_counter_ns in the callback), the data and the DDS info.
-Everything else is computed after the run:
+Everything else is computed after the run (for the floor, the controller's u is -q):
 
 - joint_states period from the sim's own header stamps: median, p99, max; missed cycles are
   gaps > 1.5 dt between consecutive stamps, but for gaps across which the publication
@@ -34,6 +43,8 @@ Everything else is computed after the run:
   reports the command it integrated), i.e. how many ticks after the state the sim used it.
   (The monitor view's "state received last" is not always the one answered: the controller
   answers every queued state, so after a stall it publishes answers to old states.)
+- CPU per sim cycle of each process: its CPU time (utime + stime, /proc) while recording over
+  the joint_states recorded.
 
 Run alone: python -m benchmarks.realtime_loop_1khz [--duration 60]
 """
@@ -47,7 +58,11 @@ import re
 import resource
 import signal
 import struct
+import subprocess
+import sys
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -81,7 +96,20 @@ MATCH_WINDOW = 0.2  # s: a command answers a state received at most this long be
 APPLY_WINDOW = 50  # ticks searched after a state for the step that used its command
 TARGET_MISSED = 0
 TARGET_P99_MS = 1.0
+TARGET_CPU_US = 150.0  # CPU per cycle of robot_sim and of the controller
+JOINTS = 6  # the KR5's, and the floor's messages have its size
 LOG_DIRECTORY = Path("results/realtime_loop_1khz")
+FLOOR_SCRIPT = Path(__file__).with_name("rclpy_pingpong.py")
+MONITOR = "monitor (this process)"  # cpu_seconds' name for this process
+#: The processes of ours and of the floor by their part in the loop, for the comparison.
+ROLES = {
+    "robot_sim": "sim",
+    "floor_sim": "sim",
+    "kinematic_controller": "controller",
+    "floor_controller": "controller",
+    EXAMPLE.publisher: EXAMPLE.publisher,
+    MONITOR: "monitor",
+}
 
 PROCESSES = {
     "robot_sim": ros_args(mode="realtime", **{**EXAMPLE.sim, "dt": DT}),
@@ -97,6 +125,20 @@ PERIOD_COLUMNS = [
     ("max_ms", "max ms"),
     ("missed", "missed (> 1.5 dt)"),
 ]
+COMPARISON_COLUMNS = [("label", "figure"), ("ours", "ours"), ("floor", "floor"), ("ratio", "ours/floor")]
+
+
+class ScriptProcess(Process):
+    """rclpy_pingpong.py in one role, run by file path (it imports nothing of `benchmarks`,
+    whose import would reserve another ROS domain: it inherits this one's ROS_DOMAIN_ID and
+    LOCALHOST discovery); its output in log_dir/floor_<role>.log, stopped by stop() like Process."""
+
+    def __init__(self, role: str, log_dir: Path) -> None:
+        self.name = f"floor_{role}"
+        self.log_path = log_dir / f"{self.name}.log"
+        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in stop()
+        command = [sys.executable, str(FLOOR_SCRIPT), role, "--dt", repr(DT)]
+        self.popen = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT)
 
 
 class LoopMonitor(Node):
@@ -233,9 +275,12 @@ def _check_processes(processes: list[Process]) -> None:
             )
 
 
-def record(duration: float) -> tuple[LoopMonitor, DdsInfo, dict[str, Any]]:
-    """Start the three processes, record `duration` seconds, stop them; what was recorded."""
-    robot = RobotModel.shipped(EXAMPLE.sim["robot"])
+def record(
+    duration: float, starters: list[Callable[[], Process]], wait_for_reference: bool
+) -> tuple[LoopMonitor, DdsInfo, dict[str, Any]]:
+    """Start the processes (each starter starts one), record `duration` seconds, stop them;
+    what was recorded. The loop is closed once states and commands flow (and a reference, if
+    `wait_for_reference`)."""
     LOG_DIRECTORY.mkdir(parents=True, exist_ok=True)
     # The processes take SIGINT's disposition from this one; it is "ignored" when this runs
     # in the background of a non-interactive shell, and stop() then could not end them.
@@ -244,21 +289,20 @@ def record(duration: float) -> tuple[LoopMonitor, DdsInfo, dict[str, Any]]:
     rclpy.init(context=context, args=["--ros-args", "--log-level", "error"])
     executor = EventsExecutor(context=context)
     capacity = int((STARTUP_TIMEOUT + duration + 10.0) / DT * 1.1)
-    monitor = LoopMonitor(capacity, robot.nq, context=context)
-    dds = DdsInfo(capacity, robot.nq, context)
+    monitor = LoopMonitor(capacity, JOINTS, context=context)
+    dds = DdsInfo(capacity, JOINTS, context)
     executor.add_node(monitor)
     processes: list[Process] = []
     run: dict[str, Any] = {}
     try:
         started = time.monotonic()
-        for name, arguments in PROCESSES.items():
-            processes.append(Process(name, arguments, LOG_DIRECTORY))
+        for start in starters:
+            processes.append(start())
         deadline = started + STARTUP_TIMEOUT
         # Every subscription hears its publisher: discovery matches each pair on its own, and
         # one pair can take seconds longer than the others.
-        while (
-            min(monitor.states, monitor.commands, dds.states, dds.commands) < STARTUP_COMMANDS
-            or monitor.reference is None
+        while min(monitor.states, monitor.commands, dds.states, dds.commands) < STARTUP_COMMANDS or (
+            wait_for_reference and monitor.reference is None
         ):
             if time.monotonic() > deadline:
                 raise RuntimeError(
@@ -292,10 +336,10 @@ def record(duration: float) -> tuple[LoopMonitor, DdsInfo, dict[str, Any]]:
         run["window_end"] = (monitor.states, monitor.commands)
         run["window_end_time_ns"] = time.time_ns()
         run["recorded_s"] = time.perf_counter() - start
+        run["load_average"] = os.getloadavg()[0]
         cpu_after = cpu_seconds(processes)
-        run["cpu_percent"] = {
-            name: 100.0 * (cpu_after[name] - cpu_before[name]) / run["recorded_s"] for name in cpu_after
-        }
+        run["cpu_seconds"] = {name: cpu_after[name] - cpu_before[name] for name in cpu_after}
+        run["cpu_percent"] = {name: 100.0 * seconds / run["recorded_s"] for name, seconds in run["cpu_seconds"].items()}
         gc.unfreeze()
     finally:
         run["killed"] = stop(processes, STOP_WAIT)
@@ -307,14 +351,18 @@ def record(duration: float) -> tuple[LoopMonitor, DdsInfo, dict[str, Any]]:
         monitor.destroy_node()
         rclpy.shutdown(context=context)
         signal.signal(signal.SIGINT, previous_handler)
+    run["return_codes"] = {process.name: process.popen.returncode for process in processes}
+    return monitor, dds, run
+
+
+def count_watchdog_trips(run: dict[str, Any]) -> None:
+    """robot_sim's watchdog trips in its log, all and while recording, into `run`."""
     sim_log = (LOG_DIRECTORY / "robot_sim.log").read_text(errors="replace")
     trips = [float(t) * 1e9 for t in re.findall(r"\[(\d+\.\d+)\] \[robot_sim\]: [^\n]*watchdog stops", sim_log)]
     run["watchdog_trips"] = len(trips)
     run["watchdog_trips_recording"] = sum(
         run.get("window_start_time_ns", 0) <= t <= run.get("window_end_time_ns", 0) for t in trips
     )
-    run["return_codes"] = {process.name: process.popen.returncode for process in processes}
-    return monitor, dds, run
 
 
 def cpu_seconds(processes: list[Process]) -> dict[str, float]:
@@ -340,7 +388,7 @@ def clock_offset(samples: int = 101) -> int:
     return int(np.median(offsets))
 
 
-def expected_commands(monitor: LoopMonitor, robot: RobotModel, first: int, last: int) -> np.ndarray:
+def expected_commands(monitor: LoopMonitor, first: int, last: int, robot: RobotModel) -> np.ndarray:
     """The controller's u for the states first..last-1: the same law, reference and velocity limit."""
     law = controller_for(EXAMPLE, robot, robot.initial_positions).law
     reference = reference_samples(monitor.reference)[0][1]
@@ -372,7 +420,11 @@ def command_offset(monitor: LoopMonitor, dds: DdsInfo, check: int = 200) -> int 
     return None
 
 
-def analyse(monitor: LoopMonitor, dds: DdsInfo, run: dict[str, Any], robot: RobotModel) -> dict[str, Any]:
+def analyse(
+    monitor: LoopMonitor, dds: DdsInfo, run: dict[str, Any], answers: Callable[[LoopMonitor, int, int], np.ndarray]
+) -> dict[str, Any]:
+    """The figures of one recorded run; `answers(monitor, first, last)` is the command the
+    controller sends for each state first..last-1 (the exact match of commands to states)."""
     (s0, c0), (s1, c1) = run["window_start"], run["window_end"]
     dt_ns = round(DT * 1e9)
     stamps = monitor.state_stamp[s0:s1]
@@ -410,7 +462,7 @@ def analyse(monitor: LoopMonitor, dds: DdsInfo, run: dict[str, Any], robot: Robo
     monitor_latency = command_received[valid] - received[preceding[valid]]
 
     # Exact correlation: the state whose u each command is, bit for bit.
-    expected = expected_commands(monitor, robot, s0, s1)
+    expected = answers(monitor, s0, s1)
     by_value: dict[bytes, list[int]] = {}
     for index in range(states):
         by_value.setdefault(expected[index].tobytes(), []).append(index)
@@ -531,6 +583,7 @@ def analyse(monitor: LoopMonitor, dds: DdsInfo, run: dict[str, Any], robot: Robo
         "applied_next_tick_percent": 100.0 * float(np.mean(applied_ticks == 1)) if applied_ticks.size else None,
         "applied_ticks_histogram": {int(k): int(v) for k, v in histogram.items()},
         "never_applied": never_applied,
+        "cpu_us_per_cycle": {name: 1e6 * seconds / states for name, seconds in run["cpu_seconds"].items()},
         "period_rows": period_rows,
         "latency_rows": latency_rows,
         "monitor_latency_p99_ms": latency_rows[0].get("p99_ms", float("inf")),
@@ -538,10 +591,29 @@ def analyse(monitor: LoopMonitor, dds: DdsInfo, run: dict[str, Any], robot: Robo
     }
 
 
-def run(duration: float = DURATION) -> dict[str, Any]:
-    robot = RobotModel.shipped(EXAMPLE.sim["robot"])
-    monitor, dds, process_run = record(duration)
-    result = analyse(monitor, dds, process_run, robot)
+def floor_answers(monitor: LoopMonitor, first: int, last: int) -> np.ndarray:
+    """The floor controller's u = -q for the states first..last-1."""
+    return -monitor.state_position[first:last]
+
+
+def measure(
+    duration: float,
+    starters: list[Callable[[], Process]],
+    wait_for_reference: bool,
+    answers: Callable[[LoopMonitor, int, int], np.ndarray],
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """One loop recorded and analysed: (analyse's figures, record's run)."""
+    monitor, dds, process_run = record(duration, starters, wait_for_reference)
+    process_run["overflow"] = {
+        "monitor": monitor.overflow,
+        "dds": dds.overflow,
+        "differing_references": monitor.references_differ,
+    }
+    return analyse(monitor, dds, process_run, answers), process_run
+
+
+def loop_notes(result: dict[str, Any], process_run: dict[str, Any]) -> list[str]:
+    """What the table does not show of one loop's run: counts, the exact match, the sim view, CPU."""
     worst = ", ".join(f"{gap:.2f}" for gap in result["worst_gaps_ms"]) or "none"
     notes = [
         f"{result['states']} joint_states over {result['span_ticks']} ticks of the sim's stamps "
@@ -551,9 +623,6 @@ def run(duration: float = DURATION) -> dict[str, Any]:
         f"missed cycles: {result['missed']} (gaps > 1.5 dt: {result['gaps']}, of which "
         f"{result['gaps_lost_by_monitor']} only states the monitor did not get; "
         f"{result['gaps_one_integrator_step']} are one integrator step); worst gaps [ms]: {worst}; "
-        f"watchdog trips (no command for command_timeout) while recording: "
-        f"{process_run['watchdog_trips_recording']} (in the whole log, shutdown included: "
-        f"{process_run['watchdog_trips']}); "
         f"{result['states_joined_to_dds']} states joined to their DDS info, "
         f"{result['dds_states_lost']} publication sequence numbers missing.",
         f"exact match of commands to states: {result['exact_matches']} unique, {result['ambiguous']} ambiguous "
@@ -571,47 +640,137 @@ def run(duration: float = DURATION) -> dict[str, Any]:
             f"after their state (ticks after the state: count {result['applied_ticks_histogram']}); "
             f"{result['never_applied']} never used (a newer command came before the next tick)."
         )
-    cpu = ", ".join(f"{name} {percent:.0f} %" for name, percent in process_run["cpu_percent"].items())
+    cpu = ", ".join(
+        f"{name} {percent:.0f} % = {result['cpu_us_per_cycle'][name]:.0f} us/cycle"
+        for name, percent in process_run["cpu_percent"].items()
+    )
+    notes.append(
+        f"CPU while recording (% of one core, and per sim cycle): {cpu}; load average at the end of the "
+        f"recording {process_run['load_average']:.2f}."
+    )
+    if process_run["killed"]:
+        notes.append(f"killed after SIGINT (did not exit within {STOP_WAIT:g} s): {', '.join(process_run['killed'])}")
+    if any(process_run["overflow"].values()):
+        notes.append(f"overflow or differing references: {process_run['overflow']}")
+    return notes
+
+
+def figures(result: dict[str, Any]) -> dict[str, float]:
+    """The figures of one loop that are compared with the floor, by name (unit in the name)."""
+    period = result["period_rows"][0]
+    named = {
+        "missed cycles (gaps > 1.5 dt)": float(result["missed"]),
+        **{
+            f"joint_states period, sim stamps: {key[:-3]} [ms]": period[key]
+            for key in ("median_ms", "p99_ms", "max_ms")
+        },
+    }
+    for row in result["latency_rows"]:
+        for key in ("median_ms", "p99_ms"):
+            if key in row:
+                named[f"{row['label'].strip()}: {key[:-3]} [ms]"] = row[key]
+    for name, us in result["cpu_us_per_cycle"].items():
+        named[f"CPU per sim cycle, {ROLES[name]} [us]"] = us
+    return named
+
+
+def ratio(ours: float, floor: float | None) -> float | None:
+    """ours / floor; None where there is no floor figure or it is 0."""
+    return ours / floor if floor else None
+
+
+def comparison(ours: dict[str, float], floor: dict[str, float]) -> list[dict[str, Any]]:
+    """A row per figure of ours: ours, the floor's (None if it has none) and ours / floor."""
+    return [
+        {"label": name, "ours": value, "floor": floor.get(name), "ratio": ratio(value, floor.get(name))}
+        for name, value in ours.items()
+    ]
+
+
+def _labelled(rows: list[dict[str, Any]], which: str) -> list[dict[str, Any]]:
+    """The rows with `which: ` before each top-level label (indented ones stay under theirs)."""
+    return [row if row["label"].startswith(" ") else {**row, "label": f"{which}: {row['label']}"} for row in rows]
+
+
+def run(duration: float = DURATION) -> dict[str, Any]:
+    """The floor, then ours, each with the machine to itself; ours beside the floor."""
+    floor, floor_run = measure(
+        duration, [partial(ScriptProcess, role, LOG_DIRECTORY) for role in ("sim", "controller")], False, floor_answers
+    )
+    robot = RobotModel.shipped(EXAMPLE.sim["robot"])
+    ours, process_run = measure(
+        duration,
+        [partial(Process, name, arguments, LOG_DIRECTORY) for name, arguments in PROCESSES.items()],
+        True,
+        partial(expected_commands, robot=robot),
+    )
+    count_watchdog_trips(process_run)
+    ours_figures, floor_figures = figures(ours), figures(floor)
+    rows = _labelled(ours.pop("period_rows") + ours.pop("latency_rows"), "ours")
+    rows += _labelled(floor.pop("period_rows") + floor.pop("latency_rows"), "floor")
+
+    def compared(what: str, key: str, limit: float, unit: str) -> dict[str, Any]:
+        ours_value, floor_value = ours_figures.get(key, float("inf")), floor_figures.get(key)  # none: no match
+        return {
+            **target(what, ours_value, limit, unit, at_most=True),
+            "floor": floor_value,
+            "ratio": ratio(ours_value, floor_value),
+        }
+
+    notes = [f"ours: {note}" for note in loop_notes(ours, process_run)]
     notes += [
-        "the machine has 2 cores: robot_sim, kinematic_controller, constant_pose_publisher (100 Hz) and this "
-        "monitor (4 subscriptions at 1 kHz) compete for them, and Fast DDS adds threads to each process; "
-        f"CPU while recording (% of one core): {cpu}; load average {os.getloadavg()[0]:.2f}.",
+        f"ours: watchdog trips (no command for command_timeout) while recording: "
+        f"{process_run['watchdog_trips_recording']} (in the whole log, shutdown included: "
+        f"{process_run['watchdog_trips']}).",
+        "ours: robot_sim, kinematic_controller, constant_pose_publisher (100 Hz) and this monitor (4 subscriptions "
+        "at 1 kHz) compete for the machine's 2 cores, and Fast DDS adds threads to each process.",
+    ]
+    notes += [f"floor: {note}" for note in loop_notes(floor, floor_run)]
+    notes += [
+        "floor: bare rclpy, two processes (benchmarks/rclpy_pingpong.py, nothing of this package): a 1 kHz wall "
+        "timer publishing a JointState of the KR5's size built from message objects, integrating the velocity "
+        "command held last; a controller answering each state with a Float64MultiArray u = -q; EventsExecutor, "
+        "gc.freeze() after start-up, QoS depth 10. Recorded first, with the same monitor and analysis as ours.",
+        "CPU per sim cycle: sim = robot_sim / floor_sim, controller = kinematic_controller / floor_controller; "
+        "ratio - where the floor has no such figure or it is 0.",
         "monitor view = receive times in the monitor's callbacks, so it includes the monitor's own scheduling; "
         "DDS rows: rmw source/reception timestamps (one system clock), from raw subscriptions drained after each "
         f"spin_once (this EventsExecutor fails on message-info callbacks). Logs: {LOG_DIRECTORY}/.",
     ]
-    if process_run["killed"]:
-        notes.append(f"killed after SIGINT (did not exit within {STOP_WAIT:g} s): {', '.join(process_run['killed'])}")
-    if monitor.overflow or dds.overflow or monitor.references_differ:
-        notes.append(
-            f"monitor overflow {monitor.overflow}, DDS overflow {dds.overflow}; "
-            f"differing references {monitor.references_differ}"
-        )
     return {
         "name": "realtime_loop_1khz",
-        "title": f"realtime loop 1 kHz: Example 1 through 3 processes + monitor, {duration:g} s",
+        "title": f"realtime loop 1 kHz: Example 1 through 3 processes + monitor, against a bare rclpy floor, "
+        f"{duration:g} s each",
         "columns": PERIOD_COLUMNS,
-        "rows": result.pop("period_rows") + result.pop("latency_rows"),
+        "rows": rows,
+        "tables": [
+            {
+                "title": "ours against the floor (same run, same monitor and analysis)",
+                "columns": COMPARISON_COLUMNS,
+                "rows": comparison(ours_figures, floor_figures),
+            }
+        ],
         "targets": [
-            target("missed cycles (gaps > 1.5 dt)", float(result["missed"]), TARGET_MISSED, "cycles", at_most=True),
-            target(
+            compared("missed cycles (gaps > 1.5 dt)", "missed cycles (gaps > 1.5 dt)", TARGET_MISSED, "cycles"),
+            compared(
                 "latency state -> command p99, monitor view",
-                result["monitor_latency_p99_ms"],
+                "latency state -> command, monitor view (all commands): p99 [ms]",
                 TARGET_P99_MS,
                 "ms",
-                at_most=True,
             ),
-            target(
+            compared(
                 "latency state -> command p99, exactly matched commands",
-                result["exact_latency_p99_ms"],
+                "same, exactly matched: command -> the state it answers: p99 [ms]",
                 TARGET_P99_MS,
                 "ms",
-                at_most=True,
             ),
+            compared("CPU per cycle, robot_sim", "CPU per sim cycle, sim [us]", TARGET_CPU_US, "us"),
+            compared("CPU per cycle, kinematic_controller", "CPU per sim cycle, controller [us]", TARGET_CPU_US, "us"),
         ],
         "notes": notes,
-        "analysis": result,
+        "analysis": ours,
         "process_run": process_run,
+        "floor": {"analysis": floor, "process_run": floor_run},
     }
 
 

@@ -84,6 +84,8 @@ def target(what: str, value: float, limit: float, unit: str, at_most: bool) -> d
 
 
 def _cell(value: Any) -> str:
+    if value is None:
+        return "-"
     if isinstance(value, float):
         if value == 0.0 or 0.01 <= abs(value) < 1e5:
             return f"{value:.2f}" if abs(value) < 100 else f"{value:.1f}"
@@ -109,6 +111,7 @@ def format_targets(targets: list[dict[str, Any]]) -> str:
     return "\n".join(
         f"  target {t['what']}: {_cell(t['value'])} {t['unit']} {t['comparison']} {_cell(t['limit'])} {t['unit']}"
         f" -> {'MET' if t['met'] else 'NOT MET'}"
+        + (f" (floor {_cell(t['floor'])} {t['unit']}, ours/floor {_cell(t.get('ratio'))})" if "floor" in t else "")
         for t in targets
     )
 
@@ -140,8 +143,10 @@ def write_json(path: Path, results: dict[str, Any]) -> None:
 
 
 def render(section: dict[str, Any]) -> str:
-    """A benchmark's result as text: title, table, targets, notes."""
+    """A benchmark's result as text: title, table, further tables (each a title, columns and rows), targets, notes."""
     parts = [f"== {section['title']} ==", table(section["rows"], [tuple(c) for c in section["columns"]])]
+    for extra in section.get("tables", []):
+        parts += [f"-- {extra['title']} --", table(extra["rows"], [tuple(c) for c in extra["columns"]])]
     if section.get("targets"):
         parts.append(format_targets(section["targets"]))
     parts += [f"  {note}" for note in section.get("notes", [])]
