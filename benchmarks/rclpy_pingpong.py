@@ -1,11 +1,13 @@
 """The floor of the 1 kHz loop: a bare rclpy ping-pong between two processes.
 
 What any rclpy user gets for the loop of benchmarks/realtime_loop_1khz.py, with nothing of
-this package: rclpy message objects, the default QoS depth of 10, and the main loop our
-nodes run (ros_adapters/spinning.py, written out here in rclpy alone): an EventsExecutor
-(with this rclpy, SingleThreadedExecutor misses about three times as many 1 kHz ticks and
-MultiThreadedExecutor stalls for seconds), spun with spin_once(timeout_sec=0.1) from the main
-thread (spin() without a timeout never wakes in rclpy 7.1.6), and gc.freeze() after start-up.
+this package: rclpy message objects; QoS depth 10, but 1 for the controller's joint_states
+(as kinematic_controller's in wall time: only the newest state is worth answering); and the
+main loop our nodes run (ros_adapters/spinning.py, written out here in rclpy alone): an
+EventsExecutor (with this rclpy, SingleThreadedExecutor misses about three times as many
+1 kHz ticks and MultiThreadedExecutor stalls for seconds), spun with spin_once(timeout_sec=0.1)
+from the main thread (spin() without a timeout never wakes in rclpy 7.1.6), and gc.freeze()
+after start-up.
 
 - `sim`: a 1 kHz wall timer; each tick integrates the velocity command held last,
   q_{k+1} = q_k + u dt (the ideal velocity interface of robot_sim), and publishes a new
@@ -15,9 +17,9 @@ thread (spin() without a timeout never wakes in rclpy 7.1.6), and gc.freeze() af
   u = -q (a decay to zero: u changes with every state, so the benchmark's monitor matches
   each command to the state it answers bit for bit, as it does for ours).
 
-Run by file path, `python benchmarks/rclpy_pingpong.py sim|controller [--dt 0.001]`, so that it imports
-nothing of the `benchmarks` package (which would reserve another ROS domain): it inherits
-the parent's ROS_DOMAIN_ID and LOCALHOST discovery. Ends on SIGINT.
+Run by file path, `python benchmarks/rclpy_pingpong.py sim|controller [--dt 0.001]`, so that
+it imports nothing of the `benchmarks` package (which would reserve another ROS domain): it
+inherits the parent's ROS_DOMAIN_ID and LOCALHOST discovery. Ends on SIGINT.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from std_msgs.msg import Float64MultiArray
 JOINTS = [f"joint_a{index}" for index in range(1, 7)]  # the KR5's names: the same message size
 START = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]  # [rad]
 DEPTH = 10
+STATE_DEPTH = 1  # the controller's joint_states
 
 
 class FloorSim(Node):
@@ -66,7 +69,7 @@ class FloorController(Node):
     def __init__(self) -> None:
         super().__init__("floor_controller")
         self.publisher = self.create_publisher(Float64MultiArray, "velocity_commands", DEPTH)
-        self.create_subscription(JointState, "joint_states", self.on_state, DEPTH)
+        self.create_subscription(JointState, "joint_states", self.on_state, STATE_DEPTH)
 
     def on_state(self, message: JointState) -> None:
         self.publisher.publish(Float64MultiArray(data=[-q for q in message.position]))

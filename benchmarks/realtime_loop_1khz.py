@@ -730,7 +730,8 @@ def run(duration: float = DURATION) -> dict[str, Any]:
         "floor: bare rclpy, two processes (benchmarks/rclpy_pingpong.py, nothing of this package): a 1 kHz wall "
         "timer publishing a JointState of the KR5's size built from message objects, integrating the velocity "
         "command held last; a controller answering each state with a Float64MultiArray u = -q; EventsExecutor, "
-        "gc.freeze() after start-up, QoS depth 10. Recorded first, with the same monitor and analysis as ours.",
+        "gc.freeze() after start-up, QoS depth 10 (1 on the controller's joint_states, as ours in wall time). "
+        "Recorded first, with the same monitor and analysis as ours.",
         "CPU per sim cycle: sim = robot_sim / floor_sim, controller = kinematic_controller / floor_controller; "
         "ratio - where the floor has no such figure or it is 0.",
         "monitor view = receive times in the monitor's callbacks, so it includes the monitor's own scheduling; "
