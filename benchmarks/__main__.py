@@ -5,9 +5,10 @@
 Names: control_cycle, lockstep_graph, lockstep_processes, realtime_jitter, inverse_kinematics,
 sim_step, realtime_loop_1khz, bag_record_throughput, bag_replay_timing, planning, time_optimal,
 fuzz_ros, acrobot_realtime, message_codecs, executor_loops, force_cycle, many_robots, soak,
-path_planner (default: all). Long ones: the 1 kHz loop and the acrobot record 60 s each, the two bag
-benchmarks about 35 s together, planning about 6 min, fuzz_ros about 1 min, executor_loops
-about 2 min, lockstep_processes about 3 min, the soak's million lockstep steps 5-10 min,
+path_planner (default: all). Long ones: the 1 kHz loop records 60 s twice (its bare rclpy floor,
+then ours; about 3 min), the acrobot 60 s, the two bag benchmarks about 35 s together, planning
+about 6 min, fuzz_ros about 1 min, executor_loops about 2 min, lockstep_processes about 3 min,
+the soak's million lockstep steps 5-10 min,
 many_robots' sweep of N = 1, 2, 4, ... in both modes about 30 s per N plus the start-up,
 path_planner a few seconds.
 The figures are speeds on this machine at this moment: the report records the load
