@@ -148,27 +148,35 @@ def _tool_x(q: np.ndarray) -> float:
     return float(kinematics.placement(TOOL).translation[0])
 
 
+#: The rate a real impedance controller runs at (1 kHz), for the sim's step and the controller's period alike.
+IMPEDANCE_RATE_DT = 0.001
+
+
 def test_an_external_wrench_step_moves_the_shaped_impedance_as_its_second_order_response(graph):
     """robot_sim's external_wrench of 20 N along base x in free space on the effort interface (the KR5's
     dynamics, its wrist sensor): impedance with inertia shaping, M_d 10 kg, zeta 0.5, K_d 400 N/m along the
-    linear axes. From the first state whose sensor wrench has the push, the tool's x displacement follows
-    M e'' + D e' + K e = F's closed form from that state's (e, e') within 5 % of the 5.8 cm peak (measured
-    1.28 mm, 2.2 %). The push starts between two samples: over that one cycle the law has f_m = 0 and the
-    robot's own inertia Lambda_xx (~4 kg) takes it, so against the response from rest at the onset the tool
-    is 5.0 mm (8.7 %) off, the sensor's sampling and not the law."""
+    linear axes, sim dt and command_period 1 ms in lockstep, as a real impedance controller runs. From rest at
+    the onset (the state k whose step is the first the push acts over), the tool's x displacement follows
+    M e'' + D e' + K e = F's closed form from e = e' = 0 within 5 % of the 5.8 cm peak over 1.5 s: measured
+    0.35 mm (0.60 %). The push arrives after the sample at t_k is published, so over that one step the law has
+    f_m = 0 and the robot's own Lambda_xx (~4 kg) takes it; the controller answers every state with the wrench
+    of the same stamp (published before joint_states), so that one step is all. At dt 10 ms that step is
+    10 times longer: 3.35 mm (5.75 %) from the onset, 1.28 mm (2.2 %) from the first state sensing the push."""
     from test_force_control import PRESS_START
     from test_force_graph import MASS, PUSH, RATIO, STIFFNESS
 
+    dt, cycles = IMPEDANCE_RATE_DT, round(1.5 / IMPEDANCE_RATE_DT)  # the peak (0.57 s) and the undershoot (1.15 s)
     damping = 2 * RATIO * np.sqrt(MASS * STIFFNESS)
     kinematics = Kinematics(KR5)
     kinematics.update(PRESS_START)
     x0 = float(kinematics.placement(TOOL).translation[0])
     target = PoseReference(kinematics.placement(TOOL).translation.copy(), kinematics.placement(TOOL).rotation.copy())
-    graph.add(
+    controller = graph.add(
         KinematicControllerNode,
         use_sim_time=True,
         end_effector_frame="tool0",
         output_interface="effort",
+        command_period=dt,
         force_control="impedance",
         **{
             "impedance.mass": [MASS] * 3 + [0.5] * 3,
@@ -181,32 +189,42 @@ def test_an_external_wrench_step_moves_the_shaped_impedance_as_its_second_order_
     graph.spin_until(lambda: poses.get_subscription_count() > 0, 10, "the target_pose subscription")
     poses.publish(pose_stamped(target, 0, "base_link"))
     sensed: dict[int, float] = {}
-    states: list[tuple[int, float, float]] = []
+    states: list[tuple[int, float]] = []
+    answered: list[tuple[int, int | None]] = []  # (state stamp, stamp of the wrench its cycle takes)
+    fresh_wrench = controller._fresh_wrench
+
+    def spied_fresh_wrench(stamp: int):  # the cycle's own intake, to check which sample it answers with
+        answered.append((stamp, None if controller.measured_wrench is None else controller.measured_wrench[0]))
+        return fresh_wrench(stamp)
+
+    controller._fresh_wrench = spied_fresh_wrench
 
     def on_state(message: JointState) -> None:
-        state = Kinematics(KR5)
-        state.update(np.array(message.position))
-        velocity = state.jacobian(TOOL)[0] @ np.array(message.velocity)
-        states.append((time_ns(message.header.stamp), state.placement(TOOL).translation[0] - x0, velocity))
+        states.append((time_ns(message.header.stamp), _tool_x(np.array(message.position)) - x0))
 
     force = lambda m: np.linalg.norm([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])  # noqa: E731
     helper.create_subscription(
         WrenchStamped, "wrench", lambda m: sensed.__setitem__(time_ns(m.header.stamp), force(m)), 100
     )
     helper.create_subscription(JointState, "joint_states", on_state, 100)
-    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", initial_positions=PRESS_START.tolist())
+    sim = graph.add(RobotSimNode, mode="lockstep", robot="kuka_kr5", dt=dt, initial_positions=PRESS_START.tolist())
     push = helper.create_publisher(WrenchStamped, "external_wrench", 10)
     graph.spin_until(lambda: push.get_subscription_count() > 0 and sim.sim.steps > 20, 10, "the sim running")
     push.publish(wrench_stamped(np.array([PUSH, 0, 0, 0, 0, 0]), "base_link", 0))
     graph.spin_until(lambda: sim.sim.push is not None, 10, "the push")
-    graph.spin_until(lambda: len(states) >= sim.sim.steps + 1 and sim.sim.steps >= 340, 60, "320 steps with the push")
-    stamps, moved, velocity = (np.array(column) for column in zip(*states, strict=True))
-    first = int(np.argmax([sensed.get(stamp, 0.0) > PUSH / 2 for stamp in stamps]))
-    assert first > 0 and np.all(np.abs(moved[: first - 1]) < 1e-6)  # at rest until the step before
-    t = (stamps[first : first + 300] - stamps[first]) * 1e-9
-    e = free_and_forced_response(MASS, damping, STIFFNESS, PUSH, moved[first], velocity[first], t)
-    deviation = np.abs(moved[first : first + 300] - e).max()
-    assert deviation <= 0.05 * e.max(), f"{deviation:.3g} m off the closed form, peak {e.max():.3g} m"
+    graph.spin_until(
+        lambda: len(states) >= sim.sim.steps + 1 and sim.sim.steps >= cycles + 40, 60, f"{cycles} steps with the push"
+    )
+    stamps, moved = (np.array(column) for column in zip(*states, strict=True))
+    onset = int(np.argmax([sensed.get(stamp, 0.0) > PUSH / 2 for stamp in stamps])) - 1
+    assert onset > 0 and np.all(np.abs(moved[: onset + 1]) < 1e-9), "not at rest until the onset"
+    assert moved[onset + 1] > 0.0, "the push did not act over the onset's step"
+    stale = [(state, wrench) for state, wrench in answered[1:] if wrench != state]
+    assert not stale, f"cycles holding another step's wrench (state, wrench stamps): {stale[:3]}"
+    t = (stamps[onset : onset + cycles] - stamps[onset]) * 1e-9
+    e = free_and_forced_response(MASS, damping, STIFFNESS, PUSH, 0.0, 0.0, t)
+    deviation = np.abs(moved[onset : onset + cycles] - e).max()
+    assert deviation <= 0.05 * e.max(), f"{deviation:.3g} m off the closed form from rest, peak {e.max():.3g} m"
 
 
 def free_and_forced_response(
