@@ -18,6 +18,7 @@ from geometry_msgs.msg import TwistStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Int8
 
+from control_core.model.dynamics import RigidBodyDynamics
 from control_core.model.robot_model import RobotModel
 from ros_adapters.messages import time_msg, time_ns
 
@@ -293,3 +294,92 @@ def test_with_a_stop_duration_the_tool_decelerates_evenly_along_the_line_then_ho
     assert run_on == pytest.approx(expected, rel=0.01)
     np.testing.assert_allclose(speeds, np.linalg.norm(velocity) * (1.0 - np.arange(10) * DT / stop_duration), rtol=0.01)
     assert stop == pytest.approx(TIMEOUT + stop_duration, abs=1e-9)
+
+
+#: The effort output's computed torque gain Kp [1/s^2] (effort_kp's default).
+EFFORT_KP = 400.0
+
+
+def loss_lag(teleop: Teleop, q: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """e = H(q)^-1 tau_l(qd) / Kp [rad]: how far the computed torque's PD lets q lag q_ref at the rate qd, the
+    joint losses tau_l = D qd + F_c tanh(qd / v_eps) (the URDF's <dynamics>) being left to it."""
+    dynamics = RigidBodyDynamics(teleop.model)
+    return np.linalg.solve(dynamics.mass_matrix(q), dynamics.losses(rate)) / EFFORT_KP
+
+
+def stop_on_effort(teleop: Teleop, coordinates) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From the last command on: sim time [s], the distance of coordinates(q) from its value at the stale
+    state (the hold, TIMEOUT after the last command) and its speed per step."""
+    stamps = np.array(sorted(s for s in teleop.states if s >= teleop.last_command_ns))
+    values = np.array([coordinates(teleop.states[s]) for s in stamps])
+    times = (stamps - teleop.last_command_ns) / NS
+    hold = values[np.searchsorted(times, TIMEOUT - 1e-9)]
+    speeds = np.r_[np.linalg.norm(np.diff(values, axis=0), axis=1) / np.diff(times), 0.0]
+    return times, np.linalg.norm(values - hold, axis=1), speeds
+
+
+def test_a_twist_on_the_effort_interface_tracks_with_the_computed_torque_lag_and_brakes_on_timeout(graph):
+    """output_interface effort (the KR5's dynamics): computed torque along q_ref = integral of u, the notes'
+    law, which leaves the joint losses to its PD (Kp 400, Kd 40), so the tool lags where velocity and position
+    have none: at START's joint rates for 0.1 m/s along y, J e (e = H^-1 tau_l / Kp) is 1.07 mm and 19.0 mrad.
+    Measured, 0.1 m/s along base y for 1 s: speed over the run 0.22 % off (the start's lag caught up by an
+    overshoot to 109.6 mm/s at 0.11 s), 0.28 % off at worst from 0.5 s, 0.52 mm from the line and 16.4 mrad of
+    rotation, both within that lag (velocity interface: < 1e-4 m, < 1e-3 rad). The stale state (TIMEOUT after
+    the last command) brakes in one step (qdd_ref = -u / dt), rebounds at 26 mm/s the next, under 10 mm/s from
+    the one after; the PD then pulls q onto q_ref, which leads it by the lag, while the pose task pulls q_ref
+    back to the hold: 0.68 mm past the hold at most, under 1 mm/s from 1.04 s, within 0.1 mm of it from 2.1 s."""
+    teleop = Teleop(graph, output_interface="effort", **EXACT)
+    velocity = np.array([0.0, 0.1, 0.0])
+    jacobian = pin.computeFrameJacobian(
+        teleop.model.model, teleop.data, np.array(START), teleop.frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )
+    lag = jacobian @ loss_lag(teleop, np.array(START), np.linalg.solve(jacobian, np.r_[velocity, 0.0, 0.0, 0.0]))
+    start = teleop.stream(twist(velocity), duration=1.0, after=3.0)
+    speed_error, _, deviation, rotation = line_figures(teleop, start, velocity)
+    times, positions = teleop.between(start, teleop.last_command_ns)
+    points = np.array([teleop.tool(q).translation for q in positions])
+    speeds = np.linalg.norm(np.diff(points, axis=0), axis=1) / np.diff(times)
+    steady_error = np.max(np.abs(speeds[times[1:] >= 0.5] / 0.1 - 1.0))
+    after, distance, stopping = stop_on_effort(teleop, lambda q: teleop.tool(q).translation)
+    held = after >= TIMEOUT
+    print(
+        f"effort twist: speed error {100 * speed_error:.3g} % (from 0.5 s, worst step {100 * steady_error:.3g} %), "
+        f"peak {speeds.max():.4g} m/s, line deviation {deviation:.3g} m, rotation {rotation:.3g} rad (lag J e: "
+        f"{np.linalg.norm(lag[:3]):.3g} m, {np.linalg.norm(lag[3:]):.3g} rad); after the stale state: "
+        f"{1e3 * distance[held].max():.3g} mm past the hold at most, {1e3 * distance[-1]:.3g} mm at {after[-1]:.2f} s"
+    )
+    assert speed_error < 0.01 and steady_error < 0.01 and speeds.max() < 1.15 * 0.1
+    assert deviation < np.linalg.norm(lag[:3]) and rotation < np.linalg.norm(lag[3:])
+    assert teleop.controller.servo_mode == "holding"
+    assert np.all(stopping[after >= TIMEOUT + 2 * DT] < 0.01), "under a tenth of the speed two steps after"
+    assert distance[held].max() < 1e-3 and distance[-1] < 2e-4
+
+
+def test_a_joint_jog_on_the_effort_interface_lags_by_its_losses_over_kp_and_returns_to_the_hold(graph):
+    """joint_a3 at 0.2 rad/s for 1 s on the effort interface. Moving, joint_a3 loses tau_l = D qd + F_c =
+    0.5 * 0.2 + 1.0 = 1.1 N m, which the notes' computed torque leaves to its PD: q lags q_ref by
+    e = H^-1 tau_l / Kp, 4.7 mrad on joint_a3 and 1.1 mrad on joint_a2 by the coupling. Measured: 0.32 % off
+    0.2 rad/s over the run, 1.8 % at worst from 0.5 s (the lag being caught up), the other joints within
+    0.64 mrad of where they were (velocity interface: 1e-9), under their coupled lag; after the stale state it
+    goes 2.5 mrad past the hold, under the lag e_3 that the PD closes while the joint task pulls q_ref back,
+    under a tenth of the rate from two steps after, and within 0.1 mrad of the hold from 1.84 s."""
+    teleop = Teleop(graph, output_interface="effort")
+    lag = loss_lag(teleop, np.array(START), np.array([0.0, 0.0, 0.2, 0.0, 0.0, 0.0]))
+    start = teleop.stream(JointJog(joint_names=["joint_a3"], velocities=[0.2]), duration=1.0, after=3.0)
+    times, positions = teleop.between(start, teleop.last_command_ns + round(DT * NS))
+    q = np.array(positions)
+    mean_rate = (q[-1, 2] - q[0, 2]) / times[-1]
+    rates = np.diff(q[:, 2]) / np.diff(times)
+    steady_error = np.max(np.abs(rates[times[1:] >= 0.5] / 0.2 - 1.0))
+    others = np.max(np.abs(np.delete(q - q[0], 2, axis=1)))
+    after, distance, stopping = stop_on_effort(teleop, lambda q: q[2:3])
+    held = after >= TIMEOUT
+    print(
+        f"effort jog joint_a3: {mean_rate:.6g} rad/s (from 0.5 s, worst step {100 * steady_error:.3g} % off), "
+        f"others moved {others:.3g} rad; lag H^-1 tau_l / Kp = {np.array2string(lag, precision=4)} rad; "
+        f"{distance[held].max():.3g} rad past the hold at most, {distance[-1]:.3g} rad at {after[-1]:.2f} s"
+    )
+    assert mean_rate == pytest.approx(0.2, rel=0.01) and steady_error < 0.03
+    assert others < np.max(np.abs(np.delete(lag, 2)))
+    assert np.all(stopping[after >= TIMEOUT + 2 * DT] < 0.1 * 0.2), "under a tenth of the rate two steps after"
+    assert distance[held].max() < lag[2] and distance[-1] < 2e-4
