@@ -365,9 +365,22 @@ def help_requested(argv: Sequence[str]) -> bool:
     return any(argument in ("-h", "--help") for argument in arguments)
 
 
+#: rcl's words for a `-p name:=value` it could not read, and why that happens to long text.
+_OVERRIDE_RULE_REFUSED = "Couldn't parse parameter override rule"
+_OVERRIDE_RULE_HINT = (
+    " (rcl reads a -p value as YAML, so ': ' or ' #' in text such as a URDF breaks or cuts it: pass the file"
+    " with robot_description_file:=<path>, or the text in a --params-file)"
+)
+
+
 def rcl_reason(error: RCLError) -> str:
-    """rcl's reason for an error, without its source locations (", at /path/file.c:123")."""
-    return str(error).split(", at /")[0]
+    """rcl's reason for an error in one line: without its source locations (", at /path/file.c:123"), a
+    multi-line argument it quotes (an inline URDF) cut at its first line, and for an unreadable `-p` rule
+    the reason and the way around it."""
+    reason = str(error).split(", at /")[0]
+    first, *rest = reason.splitlines() or [""]
+    reason = f"{first} ...'" if rest else first
+    return reason + _OVERRIDE_RULE_HINT if _OVERRIDE_RULE_REFUSED in reason else reason
 
 
 def init_rclpy(args: Sequence[str] | None) -> bool:

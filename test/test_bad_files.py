@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from processes import executable
 from rcl_interfaces.msg import Parameter as ParameterMessage
 from rcl_interfaces.msg import ParameterType, ParameterValue
@@ -111,6 +112,29 @@ def test_a_bad_params_file_exits_2_in_one_line(tmp_path, text, words):
 
 
 @pytest.mark.process
+def test_an_inline_urdf_that_rcl_cannot_read_exits_2_in_one_line_that_names_the_way_around():
+    """`-p robot_description:=<the KR5's URDF>`: rcl reads a -p value as YAML (rcl_parse_yaml_value), and the
+    URDF's comments hold ': ', so rcl refuses the rule, quoting all of it; the error is one line (the rule cut at
+    its first line) that names the ways that work."""
+    result = _run("robot_sim", ["--ros-args", "-p", f"robot_description:={KR5_URDF}"])
+    error = _one_line_error(result, "Couldn't parse parameter override rule", "robot_description_file", "params-file")
+    assert KR5_URDF.splitlines()[1] not in result.stderr, "the URDF is not echoed"
+    print(error)
+
+
+def test_the_same_urdf_in_a_params_file_loads(graph, tmp_path):
+    """The way around rcl's -p parsing: the URDF in a --params-file as a YAML block literal (`|`, the XML
+    indented under it, as a user writes it by hand), read as it is."""
+    path = tmp_path / "inline_urdf.yaml"
+    indented = "".join(f"      {line}" if line.strip() else line for line in KR5_URDF.splitlines(keepends=True))
+    path.write_text(f"robot_sim:\n  ros__parameters:\n    robot_description: |\n{indented}")
+    assert yaml.safe_load(path.read_text())["robot_sim"]["ros__parameters"]["robot_description"] == KR5_URDF
+    node = RobotSimNode(context=graph.context, cli_args=["--ros-args", "--params-file", str(path)])
+    graph.nodes.append(node)
+    assert node.get_parameter("robot_description").value == KR5_URDF
+    assert node.robot.joint_names == KR5.joint_names and node.robot.urdf == KR5_URDF
+
+
 def test_a_50_mb_urdf_loads_and_the_sim_runs(graph, tmp_path):
     """A valid URDF of 50 MB (a 50 MB comment inside the KR5's): the sim starts within a bound,
     publishes joint_states and the whole description on robot_description."""
