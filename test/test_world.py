@@ -24,7 +24,7 @@ from control_core.world.description import (
 )
 from control_core.world.geometry import coal_geometry, contains, placement
 
-SHIPPED = ["two_link_notes", "two_link_notes_r04", "kr5_table", "wall"]
+SHIPPED = ["two_link_notes", "two_link_notes_r04", "kr5_table", "kr5_hole", "wall"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)

@@ -1,0 +1,1 @@
+kuka_kr5.yaml
