@@ -1,4 +1,4 @@
-r"""Peg in hole (notes 001): hybrid force/position control with the peg-in-hole's selection matrix,
+"""Peg in hole (notes 001): hybrid force/position control with the peg-in-hole's selection matrix,
 against pure position control of the same insertion, through the lockstep graph.
 
 The set-up (config/worlds/kr5_hole.yaml, config/robots/kuka_kr5_peg.urdf,
@@ -15,14 +15,14 @@ touches it at the depth h_1 = (c - (its cross-section's 0.01 mm beyond r)) / 0.0
 3 deg down to the bottom (30 mm), the rim is pushed into its side by 30 * 0.0452 - 0.49 = 0.87 mm
 (-y wall) and 30 * 0.0261 - 0.50 = 0.29 mm (+x wall), and the end face's low edge r sin(theta) =
 0.52 mm into the bottom: k times those, 87, 29 and 52 N (with the walls' normals tilted by theta,
-f_z = 57 N), a moment of some 3.3 N m about the tip. With mu_x, mu_y force-controlled the peg
-turns about its tip instead: a wall touching it at h above the tip holds it tilted at most
-atan(c / h), 1.0 deg at 29 mm, and the flat bottom lines the end face up. The f_z loop
-crosses the 35 mm at v_max = 1 cm/s (3.5 s) and bottoms out with an overshoot of at most about
-v_max / k_P = 20 N; at rest it presses f_ref / k = 0.1 mm into the bottom. One contact point per
-pair (coal's deepest) stands for the flat end face on the flat bottom: it flips between rim points,
-a moment of +-f_z r = 0.1 N m that the moment loop turns the peg by k_P,mu 0.1 N m dt = 0.03 deg a
-step: the tilt at rest is of that order.
+f_z = 57 N), and 3.1 N m about the tip. With mu_x, mu_y force-controlled the peg turns about its
+tip instead: walls touching it at h above the tip hold it within c / h of the axis along each
+wall's normal (tilt <= atan(sqrt(2) c / h), 1.4 deg at 29 mm), and the flat bottom lines the end
+face up. The f_z loop crosses the 35 mm at v_max = 1 cm/s (3.5 s) and bottoms out with an
+overshoot of at most about v_max / k_P = 20 N; at rest it presses f_ref / k = 0.1 mm into the
+bottom. One contact point per pair (coal's deepest) stands for the flat end face on the flat
+bottom: it flips between rim points, a moment of +-f_z r = 0.1 N m that the moment loop turns the
+peg by k_P,mu 0.1 N m dt = 0.03 deg a step: the tilt at rest is of that order.
 """
 
 from __future__ import annotations
@@ -167,11 +167,14 @@ def insert(graph, cycles: int, **controller) -> np.ndarray:
 
 
 def test_hybrid_force_position_control_inserts_the_tilted_peg_and_lines_it_up(graph):
-    """Hybrid, f_z mu_x mu_y force-controlled. Measured (load ~7): the -y wall first felt 10.9 mm deep (geometry:
-    10.8 mm), at most 3.2 N and 0.054 N m while the peg turns; the peg bottoms out 3.57 s after the start at
-    0.90 deg (bound atan(c / 29 mm) = 1.0 deg), 30.1 mm deep, peak 15.3 N (bound v_max / k_P = 20 N) and
-    0.15 N m; over the last second |f_z - 10| <= 0.43 N, moments <= 0.10 N m (f_z r), lateral forces
-    <= 0.18 N, tilt <= 0.028 deg (3.00 deg at the start); x, y of the tip on the axis within 0.4 um."""
+    """Hybrid, f_z mu_x mu_y force-controlled. Measured (load ~8): the -y wall first felt 10.9 mm deep (geometry:
+    10.8 mm); on the walls at most 3.2 N and 0.054 N m while the peg turns (the moment loop's lag, theta' / k_P
+    with theta' = v_max tan(theta) / h_1, bounds it by 0.08 N m, 7.5 N); the bottom felt 3.54 s after the start
+    (35 mm at v_max: 3.5 s) at 0.99 deg (a square hole holds a peg whose tip is on its axis h deep within c / h
+    along each wall's normal: tilt <= atan(sqrt(2) c / h) = 1.4 deg at 29 mm); peak 15.3 N (bound v_max / k_P =
+    20 N) and 0.15 N m; over the last second 30.1 mm deep, |f_z - 10| <= 0.44 N, moments <= 0.10 N m (f_z r),
+    lateral forces <= 0.13 N, tilt <= 0.027 deg (3.00 deg at the start); the tip's x, y on the axis within
+    0.3 um throughout."""
     history = insert(graph, 500)
     t, tip, tilt, force, moment = history[:, 0], history[:, 1:4], history[:, 4], history[:, 5:8], history[:, 8:11]
     touching = np.nan_to_num(np.linalg.norm(force, axis=1)) > 0.0
@@ -179,9 +182,9 @@ def test_hybrid_force_position_control_inserts_the_tilted_peg_and_lines_it_up(gr
     bottomed = int(np.argmax(np.nan_to_num(force[:, 2]) > PRESS / 2))  # the walls' friction stays below 2 N
     assert RIM - tip[first, 2] == pytest.approx(0.0108, abs=0.5e-3), "the first wall contact's depth"
     walls = slice(first, bottomed)
-    assert np.nanmax(np.abs(force[walls])) < 7.5 and np.nanmax(np.abs(moment[walls, :2])) < 0.1
+    assert np.nanmax(np.abs(force[walls])) < 7.5 and np.nanmax(np.abs(moment[walls, :2])) < 0.08
     assert t[bottomed] == pytest.approx(3.5, abs=0.15), "35 mm at v_max = 1 cm/s"
-    assert tilt[bottomed] < np.degrees(np.arctan((HOLE_HALF_WIDTH - PEG_RADIUS) / 0.029))
+    assert tilt[bottomed] < np.degrees(np.arctan(np.sqrt(2.0) * (HOLE_HALF_WIDTH - PEG_RADIUS) / 0.029))
     assert np.nanmax(np.linalg.norm(force, axis=1)) < 20.0 and np.nanmax(np.abs(moment[:, :2])) < 0.2
     rest = slice(-100, None)
     assert RIM - tip[rest, 2] == pytest.approx(RIM - BOTTOM + PRESS / STIFFNESS, abs=0.02e-3), "30.1 mm deep"
@@ -193,20 +196,24 @@ def test_hybrid_force_position_control_inserts_the_tilted_peg_and_lines_it_up(gr
 
 def test_position_control_of_the_same_insertion_pushes_the_tilted_peg_into_the_walls(graph):
     """force_control none, the reference going down to the bottom in 3.5 s (waypoints_publisher) at 3 deg:
-    what the walls' springs give, as the geometry says. Measured (load ~7): from 10.9 mm deep on, at the
-    bottom -28.9, 87.0, 57.0 N (geometry: -29, 87, 57 N) and -3.10, -1.14 N m about the tip, peak 135 N
-    and 3.65 N m while sliding (friction); the tilt stays 3.0 deg."""
+    what the springs give for the geometry's overlaps. Measured (load ~8): the -y wall first felt 11.0 mm deep;
+    at the bottom -28.9, 86.9, 57.0 N (geometry: -28.6, 86.6, 56.9 N) and -3.10, -1.15 N m about the tip
+    (geometry: -3.05, -1.12 N m, the walls' forces 30 mm above the tip and the bottom's r from it, on the side
+    the peg leans to); the tilt stays 3.0 deg."""
     history = insert(graph, 400, force_control="none")
     tip, tilt, force, moment = history[:, 1:4], history[:, 4], history[:, 5:8], history[:, 8:11]
     rest = slice(-30, None)
-    assert RIM - tip[rest, 2] == pytest.approx(RIM - BOTTOM, abs=1e-6)
+    depth = RIM - BOTTOM
+    assert RIM - tip[rest, 2] == pytest.approx(depth, abs=1e-6)
+    theta = np.radians(tilt[-1])
     # the side leans towards (sin 30, -cos 30) deg: per metre above the tip, tan(theta) times those along x, y;
     # the horizontal section, an ellipse of semi-axes r / cos(theta) (along the lean) and r, reaches beyond r
-    lean = np.tan(np.radians(tilt[-1])) * TILT_AXIS[[1, 0]]
-    beyond = PEG_RADIUS * np.sqrt(1.0 + np.tan(np.radians(tilt[-1])) ** 2 * TILT_AXIS[[1, 0]] ** 2)
-    pushed = STIFFNESS * ((RIM - BOTTOM) * lean + beyond - HOLE_HALF_WIDTH)  # [N] on the +x and -y walls
-    np.testing.assert_allclose(np.abs(force[rest, :2]), np.broadcast_to(pushed, (30, 2)), rtol=0.05)
-    bottom = STIFFNESS * PEG_RADIUS * np.sin(np.radians(tilt[-1]))
-    assert force[rest, 2] == pytest.approx(bottom + (pushed * lean).sum(), rel=0.05)
-    assert np.nanmax(np.linalg.norm(force, axis=1)) > 100.0 and np.nanmax(np.abs(moment[:, :2])) > 3.0
+    lean = np.tan(theta) * TILT_AXIS[[1, 0]]
+    beyond = PEG_RADIUS * np.sqrt(1.0 + np.tan(theta) ** 2 * TILT_AXIS[[1, 0]] ** 2)
+    pushed = STIFFNESS * (depth * lean + beyond - HOLE_HALF_WIDTH)  # [N] by the +x and the -y wall
+    on_bottom = STIFFNESS * PEG_RADIUS * np.sin(theta)  # the end face's low edge, r sin(theta) deep
+    expected_force = [-pushed[0], pushed[1], on_bottom + (pushed * lean).sum()]  # the walls' normals tilt by lean
+    expected_moment = -(depth * pushed[[1, 0]] + PEG_RADIUS * np.cos(theta) * on_bottom * TILT_AXIS[:2])
+    np.testing.assert_allclose(force[rest], np.broadcast_to(expected_force, (30, 3)), rtol=0.05)
+    np.testing.assert_allclose(moment[rest, :2], np.broadcast_to(expected_moment, (30, 2)), rtol=0.05)
     assert np.all(np.abs(tilt - 3.0) < 0.05)
