@@ -13,6 +13,8 @@ kinematic_controller:
     robot: kuka_kr5_peg
     end_effector_frame: peg_tip
     task: pose
+    # eps of the damped pseudoinverse: the pose task's axis terms 1 - a_d^T a_e lose rank at the goal, and
+    # the default 1e-3 lets the tilt drift by some 0.5 deg while the tip moves; 1e-8 holds it to 0.013 deg
     damping: 1.0e-8
     gain: 20.0                   # [1/s] fast position tracking: the force loop sits on top of it
     output_interface: velocity
@@ -20,8 +22,9 @@ kinematic_controller:
     control.frame.id: base_link
     hybrid.selected_axes: [false, false, true, true, true, false]
     # The loops against the kr5_hole's 1e5 N/m walls, on a position-stiff robot: f_z on the bottom,
-    # s^2 + k_P k s + k_I k = 0 (k_P k = 20 /s, k_I k = 200 /s^2); a moment at a contact h above the
-    # tip sees k h^2 (12 N m/rad at 1.1 cm, 90 at 3 cm): k_P = 0.5 keeps k_P k h^2 dt below 0.5.
+    # s^2 + k_P k s + k_I k = 0 (k_P k = 50 /s, k_I k = 600 /s^2, k_P k dt = 0.5; bottoming out at v_max
+    # overshoots by about v_max / k_P = 20 N); a moment from a wall h above the tip sees k h^2 (12 N m/rad
+    # at 1.1 cm, 90 at 3 cm): k_P = 0.5 keeps k_P k h^2 dt below 0.5.
     hybrid.proportional_gain: [0.0, 0.0, 0.0005, 0.5, 0.5, 0.0]  # [m/s per N, rad/s per N m]
     hybrid.integral_gain: [0.0, 0.0, 0.006, 1.0, 1.0, 0.0]       # [m/s per N s, rad/s per N m s]
     hybrid.max_velocity: [0.01, 0.01, 0.01, 0.1, 0.1, 0.1]      # [m/s, rad/s] the approach speed

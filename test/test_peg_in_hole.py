@@ -107,6 +107,23 @@ def test_the_hole_and_the_start_are_where_the_demonstration_says():
     assert tilt_degrees(tip.rotation) == pytest.approx(3.0, abs=1e-4)
 
 
+def test_the_readme_runs_the_same_insertion():
+    """The README's command lines hold START, START_POSE (its quaternion) and the waypoints of the descent."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = readme[readme.index("**Peg in hole**") :]
+    numbers = lambda text: np.array(re.findall(r"-?\d+\.\d+", text), dtype=float)  # noqa: E731
+    np.testing.assert_array_equal(numbers(re.search(r"initial_positions:=(\[.*?\])", section)[1]), START)
+    orientation = numbers(re.search(r"orientation: (\{.*?\})", section)[1])
+    assert np.linalg.norm(pin.log3(pin.Quaternion(orientation).normalized().matrix().T @ START_POSE.rotation)) < 1e-6
+    position = numbers(re.search(r"position: (\{.*?\})", section)[1])
+    np.testing.assert_array_equal(position, START_POSE.position)
+    waypoints = numbers(re.search(r'"positions:=(\[.*?\])', section)[1])
+    np.testing.assert_allclose(waypoints, [*START_POSE.position, *START_POSE.position[:2], BOTTOM], atol=1e-15)
+    rpy = numbers(re.search(r"orientations_rpy:=(\[.*?\])", section)[1]).reshape(2, 3)
+    for angles in rpy:
+        assert np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(angles).T @ START_POSE.rotation)) < 1e-6
+
+
 def tilt_degrees(rotation: np.ndarray) -> float:
     """The angle [deg] between the peg's axis (tool0's z) and the hole's (-z of base_link)."""
     return float(np.degrees(np.arccos(np.clip(-rotation[2, 2], -1.0, 1.0))))
