@@ -8,7 +8,11 @@ it computes u = J_r^{+(eps)} (F(r) - dr/dt) and publishes `velocity_commands` an
 
 With `force_control` (notes 001) it also takes `wrench` (the wrist sensor) and
 `wrench_reference` (f_ref), and runs admittance or hybrid force/position on the pose
-reference, or impedance on the effort output (control_core.control.force_step).
+reference, or impedance on the effort output (control_core.control.force_step). `wrench`
+comes at the state rate, on a raw subscription: with force control on, each message is
+decoded, checked and refused or kept as it comes; with force_control none only its bytes are
+kept, and the newest is read (checked, refused and counted as then) when force control is
+turned on, so a bad sensor message is counted only while force control uses the sensor.
 
 With use_sim_time (the sim in lockstep) it answers each state once, with the reference
 sample stamped at the state's own time, waiting for that sample if it has not come yet;
@@ -68,9 +72,10 @@ from ros_adapters.codecs import (
     Float64MultiArrayPublisher,
     JointStateDecoder,
     TrajectoryDecoder,
+    decode_wrench_stamped,
 )
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, float_array, joint_samples, pose_reference, pose_samples, time_ns
+from ros_adapters.messages import MessageRejected, float_array, joint_samples, pose_reference, pose_samples
 from ros_adapters.node_support import (
     ERROR,
     OK,
@@ -84,7 +89,7 @@ from ros_adapters.node_support import (
     wire_bytes,
 )
 from ros_adapters.realtime import apply_realtime_options, check_realtime_options
-from ros_adapters.wrench import wrench_vector
+from ros_adapters.wrench import checked_wrench, wrench_vector
 
 TARGET_POSE, REFERENCE, JOINT_REFERENCE = "target_pose", "reference", "joint_reference"
 WRENCH, WRENCH_REFERENCE = "wrench", "wrench_reference"
@@ -114,6 +119,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         self.start_positions: np.ndarray | None = None
         self.force_part: ReferenceShaping | Impedance | None = None
         self.force_key: tuple | None = None
+        self.unread_wrench: bytes | None = None  # the newest `wrench` bytes not yet decoded
         super().__init__("kinematic_controller", PARAMETERS, **kwargs)
         self.exact_sync = bool(self.get_parameter("use_sim_time").value)
         self.output_interface = self.parameter_values["output_interface"]
@@ -453,32 +459,42 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         self.desired_wrench: FrameWrench | None = None
         self.force_step: ForceControlledStep | None = None
         self.force_sample: ForceSample | None = None
-        self.create_subscription(WrenchStamped, WRENCH, self.on_wrench, 10)
+        self.create_subscription(WrenchStamped, WRENCH, self.on_wrench, 10, raw=True)
         self.create_subscription(WrenchStamped, WRENCH_REFERENCE, self.on_wrench_reference, 10)
 
-    def _frame_wrench(self, message: WrenchStamped, default_frame: str | None) -> FrameWrench:
-        name = message.header.frame_id or default_frame
-        if not name:
+    def _frame_wrench(self, frame_name: str, vector: np.ndarray) -> FrameWrench:
+        """The checked wrench `vector` in the model's frame `frame_name`; MessageRejected with the reason."""
+        if not frame_name:
             raise MessageRejected("it has no header.frame_id: the sensor's frame must be named")
         try:
-            frame_id = self.robot.frame_id(name)
+            frame_id = self.robot.frame_id(frame_name)
         except ValueError as error:
             raise MessageRejected(f"frame_id: {error}") from error
-        return FrameWrench(frame_id, wrench_vector(message, self.parameter_values["max_wrench"]))
+        return FrameWrench(frame_id, checked_wrench(vector, self.parameter_values["max_wrench"]))
 
-    def on_wrench(self, message: WrenchStamped) -> None:
-        """The sensor: the wrench on the tool by the environment, in header.frame_id at its origin."""
+    def on_wrench(self, message: bytes | WrenchStamped) -> None:
+        """The sensor: the wrench on the tool by the environment, in header.frame_id at its origin.
+
+        Read as it comes while force control is on; kept unread while it is off (see the module's docstring)."""
+        self.unread_wrench = wire_bytes(message)
+        if self.force_part is not None:
+            self._read_wrench()
+
+    def _read_wrench(self) -> None:
+        """Decode and check the unread sensor bytes: the measured wrench, or refused input."""
+        data, self.unread_wrench = self.unread_wrench, None
         try:
-            wrench = self._frame_wrench(message, None)
-        except MessageRejected as error:
+            values = decode_wrench_stamped(data)
+            wrench = self._frame_wrench(values.frame_id, values.wrench)
+        except (CodecError, MessageRejected) as error:
             self.refuse_input(WRENCH, str(error))
             return
-        self.measured_wrench = (time_ns(message.header.stamp), wrench)
+        self.measured_wrench = (values.stamp.ns, wrench)
 
     def on_wrench_reference(self, message: WrenchStamped) -> None:
         """f_ref, held until the next: components in header.frame_id's axes (empty: the base frame)."""
         try:
-            self.desired_wrench = self._frame_wrench(message, self.base_frame)
+            self.desired_wrench = self._frame_wrench(message.header.frame_id or self.base_frame, wrench_vector(message))
         except MessageRejected as error:
             self.refuse_input(WRENCH_REFERENCE, str(error))
 
@@ -503,6 +519,8 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
             impedance = self.force_part if isinstance(self.force_part, Impedance) else None
             end_effector = self.robot.frame_id(self.end_effector_frame)
             self.force_step = ForceControlledStep(self.controller, end_effector, shaping, impedance)
+        if self.unread_wrench is not None:  # force control was just turned on: the sensor's newest bytes
+            self._read_wrench()
         measured = self._fresh_wrench(stamp)
         result = self.force_step.compute(self.kinematics, reference, seconds(stamp), qd, measured, self.desired_wrench)
         self.force_sample = self.force_step.last_sample
@@ -513,6 +531,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         if isinstance(self.force_part, ReferenceShaping | Impedance):
             self.force_part.reset()
         self.measured_wrench = None
+        self.unread_wrench = None
         self.force_sample = None
 
     def _report_force_inputs(self, values: dict[str, Any]) -> None:

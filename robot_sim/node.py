@@ -26,8 +26,8 @@ step at debug (`--ros-args --log-level debug`).
 A command refused for its content is counted as rejected; an exception a command or a step
 did not cause by its content is a bug: logged with its traceback, counted as
 `internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
-joint_states, /clock and the command topics go through ros_adapters.codecs (raw bytes, no
-message objects); every subscriber sees the messages rclpy would have sent.
+joint_states, wrench, /clock and the command topics go through ros_adapters.codecs (raw bytes,
+no message objects); every subscriber sees the messages rclpy would have sent.
 
 
 Modes:
@@ -63,12 +63,18 @@ from control_core.simulation.wrench_sensor import WrenchSensor
 from control_core.world.description import WorldError, world_named
 from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
-from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, decode_float64_multi_array, encode_clock
+from ros_adapters.codecs import (
+    CodecError,
+    JointStateEncoder,
+    Stamp,
+    WrenchStampedEncoder,
+    decode_float64_multi_array,
+    encode_clock,
+)
 from ros_adapters.messages import (
     MessageRejected,
     pose_reference,
     set_transform,
-    set_wrench,
     time_msg,
     wrench_vectors,
 )
@@ -108,8 +114,7 @@ class RobotSimNode(ConfiguredNode):
         self.wrench_publisher = None
         if self.sensor_frame:
             self.wrench_publisher = self.create_publisher(WrenchStamped, "wrench", 10)
-            self.wrench_message = WrenchStamped()
-            self.wrench_message.header.frame_id = self.sensor_frame
+            self.wrench_encoder = WrenchStampedEncoder(self.sensor_frame)
         self.last_rejection = ""
         # The level is set at start (--ros-args --log-level); asking it per step costs ~2 us.
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
@@ -338,10 +343,7 @@ class RobotSimNode(ConfiguredNode):
             self.clock_publisher.publish(encode_clock(stamp))
         sim = self.sim
         if self.wrench_publisher is not None:  # before the state, so a controller stepping on the state has it
-            message = self.wrench_message
-            message.header.stamp = time_msg(stamp_ns)
-            set_wrench(message.wrench, sim.measured_wrench)
-            self.wrench_publisher.publish(message)
+            self.wrench_publisher.publish(self.wrench_encoder.encode(stamp, sim.measured_wrench))
         self.state_publisher.publish(self.state_encoder.encode(stamp, sim.q, sim.velocity, sim.effort))
         if self.tf is not None and (
             not self.lockstep or time.monotonic() - self.last_tf_wall >= 1.0 / self.parameter_values["lockstep_tf_rate"]

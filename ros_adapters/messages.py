@@ -337,8 +337,3 @@ def wrench_vectors(wrench: Wrench) -> tuple[np.ndarray, np.ndarray]:
     force = np.array([wrench.force.x, wrench.force.y, wrench.force.z])
     torque = np.array([wrench.torque.x, wrench.torque.y, wrench.torque.z])
     return _finite(force, "the wrench's force"), _finite(torque, "the wrench's torque")
-
-
-def set_wrench(wrench: Wrench, values: np.ndarray) -> None:
-    """Write [fx, fy, fz, mx, my, mz] [N, N m] into a geometry_msgs/Wrench."""
-    wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x, wrench.torque.y, wrench.torque.z = values.tolist()

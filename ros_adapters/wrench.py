@@ -8,10 +8,14 @@ from geometry_msgs.msg import WrenchStamped
 from ros_adapters.messages import MessageRejected, time_msg
 
 
-def wrench_vector(message: WrenchStamped, limit: float) -> np.ndarray:
-    """[f_x, f_y, f_z, mu_x, mu_y, mu_z]; MessageRejected when a component is NaN, inf or beyond `limit`."""
+def wrench_vector(message: WrenchStamped) -> np.ndarray:
+    """[f_x, f_y, f_z, mu_x, mu_y, mu_z] of the message, unchecked (checked_wrench checks it)."""
     force, torque = message.wrench.force, message.wrench.torque
-    vector = np.array([force.x, force.y, force.z, torque.x, torque.y, torque.z])
+    return np.array([force.x, force.y, force.z, torque.x, torque.y, torque.z])
+
+
+def checked_wrench(vector: np.ndarray, limit: float) -> np.ndarray:
+    """`vector` [f; mu] (6,) as it is; MessageRejected when a component is NaN, inf or beyond `limit`."""
     if not np.all(np.isfinite(vector)):
         raise MessageRejected(f"the wrench has non-finite components {vector.tolist()}")
     largest = float(np.max(np.abs(vector)))

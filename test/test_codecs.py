@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3
+from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3, Wrench, WrenchStamped
 from graph import Graph
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -48,8 +48,10 @@ from ros_adapters.codecs import (
     Stamp,
     TrajectoryDecoder,
     TrajectoryEncoder,
+    WrenchStampedEncoder,
     decode_clock,
     decode_float64_multi_array,
+    decode_wrench_stamped,
     encode_clock,
 )
 
@@ -62,6 +64,8 @@ FLOAT64 = st.one_of(
 )
 # UTF-8 text of any plane; no NUL (a C string ends at it) and no lone surrogates (not UTF-8).
 TEXT = st.text(st.characters(exclude_categories=("Cs",), exclude_characters="\x00"), max_size=12)
+# Frame names from empty to past every alignment the fields after them can take (ASCII and not).
+FRAME = st.one_of(TEXT, st.text(st.characters(min_codepoint=33, max_codepoint=126), min_size=13, max_size=40))
 
 
 def floats(max_size: int = 50) -> st.SearchStrategy[list[float]]:
@@ -324,6 +328,33 @@ def joint_trajectory_decoder() -> Callable[[bytes], JointTrajectory]:
     return decode
 
 
+@st.composite
+def wrenches(draw: st.DrawFn) -> WrenchStamped:
+    values = draw(st.lists(FLOAT64, min_size=6, max_size=6))
+    message = WrenchStamped(wrench=Wrench(force=_vector3(values[:3]), torque=_vector3(values[3:])))
+    message.header.stamp = Time(sec=draw(INT32), nanosec=draw(UINT32))
+    message.header.frame_id = draw(FRAME)
+    return message
+
+
+def encode_wrench(message: WrenchStamped) -> bytes:
+    force, torque = message.wrench.force, message.wrench.torque
+    values = np.array([force.x, force.y, force.z, torque.x, torque.y, torque.z])
+    return WrenchStampedEncoder(message.header.frame_id).encode(stamp_of(message.header.stamp), values)
+
+
+def wrench_decoder() -> Callable[[bytes], WrenchStamped]:
+    def decode(data: bytes) -> WrenchStamped:
+        values = decode_wrench_stamped(data)
+        wrench = values.wrench.tolist()
+        message = WrenchStamped(wrench=Wrench(force=_vector3(wrench[:3]), torque=_vector3(wrench[3:])))
+        message.header.stamp = time_message(values.stamp)
+        message.header.frame_id = values.frame_id
+        return message
+
+    return decode
+
+
 class Case(NamedTuple):
     """One message type: generated messages, our encoder from a message's values, a decoder to a message."""
 
@@ -341,6 +372,7 @@ CASES = {
         MultiDOFJointTrajectory, multi_dof_trajectories(), encode_multi_dof, multi_dof_decoder
     ),
     "JointTrajectory": Case(JointTrajectory, joint_trajectories(), encode_joint_trajectory, joint_trajectory_decoder),
+    "WrenchStamped": Case(WrenchStamped, wrenches(), encode_wrench, wrench_decoder),
 }
 parametrize_cases = pytest.mark.parametrize("case", CASES.values(), ids=CASES.keys())
 
@@ -395,6 +427,7 @@ def _decoders() -> dict[str, Callable[[bytes], Any]]:
         "Clock": decode_clock,
         "MultiDOFJointTrajectory": TrajectoryDecoder(MULTI_DOF).decode,
         "JointTrajectory": TrajectoryDecoder(JOINT).decode,
+        "WrenchStamped": decode_wrench_stamped,
     }
 
 
@@ -461,12 +494,27 @@ def test_values_no_message_can_carry_are_refused_by_name() -> None:
         encode_clock(Stamp(0, -1))
     with pytest.raises(CodecError, match=r"points.transforms must have shape \(count, 7\)"):
         TrajectoryEncoder(MULTI_DOF, []).encode(Stamp(0, 0), [MultiDOFPoint(np.zeros(7), [], [], Stamp(0, 0))])
+    with pytest.raises(CodecError, match=r"WrenchStamped: header.stamp \(-2147483649, 0\) does not fit"):
+        WrenchStampedEncoder("tool0").encode(Stamp(-(2**31) - 1, 0), np.zeros(6))
 
 
 def test_decoded_arrays_are_read_only_views() -> None:
     values = JointStateDecoder().decode(serialize_message(JointState(name=["a"], position=[1.0])))
     with pytest.raises(ValueError, match="read-only"):
         values.position[0] = 2.0
+    wrench = decode_wrench_stamped(serialize_message(WrenchStamped())).wrench
+    with pytest.raises(ValueError, match="read-only"):
+        wrench[0] = 2.0
+
+
+def test_a_wrench_encoder_writes_each_message_anew() -> None:
+    """The buffer is reused: bytes handed out before are not changed by the next encode."""
+    encoder = WrenchStampedEncoder("tool0")
+    first = encoder.encode(Stamp(1, 2), np.arange(6.0))
+    second = encoder.encode(Stamp(3, 4), -np.arange(6.0))
+    for data, stamp, values in ((first, Stamp(1, 2), np.arange(6.0)), (second, Stamp(3, 4), -np.arange(6.0))):
+        decoded = decode_wrench_stamped(data)
+        assert (decoded.stamp, decoded.frame_id, decoded.wrench.tolist()) == (stamp, "tool0", values.tolist())
 
 
 # ---------------------------------------------------------------- on the wire: raw subscriptions, serialized publish

@@ -26,6 +26,7 @@ from ros_adapters.codecs.trajectories import (
     TrajectoryLayout,
     TrajectoryValues,
 )
+from ros_adapters.codecs.wrench import WrenchStampedEncoder, WrenchStampedValues, decode_wrench_stamped
 
 __all__ = [
     "JOINT",
@@ -45,7 +46,10 @@ __all__ = [
     "TrajectoryEncoder",
     "TrajectoryLayout",
     "TrajectoryValues",
+    "WrenchStampedEncoder",
+    "WrenchStampedValues",
     "decode_clock",
     "decode_float64_multi_array",
+    "decode_wrench_stamped",
     "encode_clock",
 ]

@@ -135,6 +135,10 @@ class CdrReader:
             return _EMPTY
         return np.frombuffer(self.data, FLOAT64, count, self._take(8 * count, 8, what))
 
+    def float64_array(self, count: int, what: str) -> np.ndarray:
+        """`count` float64 of fixed fields or a fixed-size array (no length on the wire) as a read-only view."""
+        return np.frombuffer(self.data, FLOAT64, count, self._take(8 * count, 8, what))
+
     def float64_records(self, width: int, what: str) -> np.ndarray:
         """A sequence of structs of `width` float64 each (Transform: 7, Twist: 6), shape (count, width)."""
         count = self.count(8 * width, what)
@@ -217,6 +221,13 @@ class CdrWriter:
             self._align(8)
         offset = len(self.buffer)
         self.buffer += array.tobytes()
+        return offset
+
+    def float64_array(self, count: int) -> int:
+        """Room for `count` float64 of fixed fields (zeros, no length); returns their offset."""
+        self._align(8)
+        offset = len(self.buffer)
+        self.buffer += bytes(8 * count)
         return offset
 
     def float64_records(self, records: np.ndarray, width: int, what: str) -> None:
