@@ -12,7 +12,7 @@ call timed alone (median of 2000 after 200 warm-up calls, the collector off):
   np.asarray(data)); ours `decode` (numpy views at the computed offsets; the joint names
   decoded once and then skipped while their bytes repeat) + `our parse` (what the nodes do
   with the decoded numbers: JointOrder.read, pose_samples, joint_samples; nothing for the
-  arrays); rosbags `deserialize_cdr`.
+  arrays; for the wrench, the controller's check of its six values); rosbags `deserialize_cdr`.
 The bytes each way are the same message (test/test_codecs.py checks ours against rclpy).
 
 Run alone: python -m benchmarks.message_codecs
@@ -24,6 +24,7 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
+from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -46,8 +47,10 @@ from ros_adapters.codecs import (
     Stamp,
     TrajectoryDecoder,
     TrajectoryEncoder,
+    WrenchStampedEncoder,
     decode_clock,
     decode_float64_multi_array,
+    decode_wrench_stamped,
     encode_clock,
 )
 from ros_adapters.joint_order import JointOrder
@@ -60,9 +63,13 @@ from ros_adapters.messages import (
     reference_points_message,
     reference_samples,
     time_msg,
+    time_ns,
 )
+from ros_adapters.wrench import checked_wrench, wrench_vector
 
 STAMP_NS = 1_230_000_000
+SENSOR_FRAME = "tool0"
+MAX_WRENCH = 10_000.0  # kinematic_controller's max_wrench default
 TASK_ERROR_LABEL = "position_x,position_y,position_z,axis_z"
 
 COLUMNS = [
@@ -151,6 +158,11 @@ class RosbagsMessages:
             header=self.header(STAMP_NS, "base_link"), joint_names=[], points=messages
         )
 
+    def wrench(self, values: np.ndarray) -> Any:
+        vector = self._type("geometry_msgs/msg/Vector3")
+        wrench = self._type("geometry_msgs/msg/Wrench")(force=vector(*values[:3]), torque=vector(*values[3:]))
+        return self._type("geometry_msgs/msg/WrenchStamped")(header=self.header(STAMP_NS, SENSOR_FRAME), wrench=wrench)
+
     def joint_reference(self, names: list[str], q: np.ndarray) -> Any:
         point = self._type("trajectory_msgs/msg/JointTrajectoryPoint")(
             positions=q.copy(),
@@ -187,6 +199,17 @@ def cases() -> list[MessageCase]:
     command_encoder = Float64MultiArrayEncoder()
     task_error_encoder = Float64MultiArrayEncoder.labelled(TASK_ERROR_LABEL, 4)
     reference_encoder = TrajectoryEncoder(MULTI_DOF, [], "base_link")
+    wrench_encoder = WrenchStampedEncoder(SENSOR_FRAME)
+    wrench = np.array([1.5, -2.25, 10.125, 0.0625, -0.03125, 0.5])
+    wrench_message = WrenchStamped()  # robot_sim's old path: built once, refilled per publish
+    wrench_message.header.frame_id = SENSOR_FRAME
+
+    def build_wrench() -> WrenchStamped:
+        wrench_message.header.stamp = time_msg(STAMP_NS)
+        force, torque = wrench_message.wrench.force, wrench_message.wrench.torque
+        force.x, force.y, force.z, torque.x, torque.y, torque.z = wrench.tolist()
+        return wrench_message
+
     joint_reference_encoder = TrajectoryEncoder(JOINT, names)
     empty = np.empty(0)
 
@@ -272,6 +295,17 @@ def cases() -> list[MessageCase]:
             lambda values: joint_samples(values.stamp.ns, values.joint_names, values.points, names),
             "trajectory_msgs/msg/JointTrajectory",
             lambda: rosbags.joint_reference(names, q),
+        ),
+        MessageCase(
+            "WrenchStamped (wrench, the wrist sensor)",
+            WrenchStamped,
+            build_wrench,
+            lambda message: (time_ns(message.header.stamp), checked_wrench(wrench_vector(message), MAX_WRENCH)),
+            lambda: wrench_encoder.encode(stamp, wrench),
+            decode_wrench_stamped,
+            lambda values: (values.stamp.ns, checked_wrench(values.wrench, MAX_WRENCH)),
+            "geometry_msgs/msg/WrenchStamped",
+            lambda: rosbags.wrench(wrench),
         ),
     ]
 

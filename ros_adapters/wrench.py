@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 
@@ -15,10 +17,13 @@ def wrench_vector(message: WrenchStamped) -> np.ndarray:
 
 
 def checked_wrench(vector: np.ndarray, limit: float) -> np.ndarray:
-    """`vector` [f; mu] (6,) as it is; MessageRejected when a component is NaN, inf or beyond `limit`."""
-    if not np.all(np.isfinite(vector)):
-        raise MessageRejected(f"the wrench has non-finite components {vector.tolist()}")
-    largest = float(np.max(np.abs(vector)))
+    """`vector` [f; mu] (6,) as it is; MessageRejected when a component is NaN, inf or beyond `limit`.
+
+    Checked on Python floats: for six values numpy's per-call overhead is most of the cost."""
+    values = vector.tolist()
+    if not all(map(math.isfinite, values)):
+        raise MessageRejected(f"the wrench has non-finite components {values}")
+    largest = max(map(abs, values))
     if largest > limit:
         raise MessageRejected(f"a wrench component of {largest:.6g} is beyond max_wrench {limit:g}")
     return vector
