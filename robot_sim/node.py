@@ -27,7 +27,9 @@ A command refused for its content is counted as rejected; an exception a command
 did not cause by its content is a bug: logged with its traceback, counted as
 `internal_errors`, and the robot stops and holds (as the watchdog does) for that cycle.
 joint_states, /clock and the command topics go through ros_adapters.codecs (raw bytes, no
-message objects); every subscriber sees the messages rclpy would have sent.
+message objects); every subscriber sees the messages rclpy would have sent. /tf is built and
+sent only while something subscribes to it (with every state in real time, at most
+`lockstep_tf_rate` a wall second in lockstep).
 
 
 Modes:
@@ -63,7 +65,8 @@ from control_core.simulation.wrench_sensor import WrenchSensor
 from control_core.world.description import WorldError, world_named
 from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
-from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, decode_float64_multi_array, encode_clock
+from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, encode_clock
+from ros_adapters.codecs.float_array import CommandArrayDecoder
 from ros_adapters.messages import (
     MessageRejected,
     pose_reference,
@@ -88,6 +91,7 @@ class RobotSimNode(ConfiguredNode):
         self.clock_publisher = self.create_publisher(Clock, "/clock", 10) if self.lockstep else None
         # The hot messages as CDR bytes (the names encoded once): what rclpy would send, without message objects.
         self.state_encoder = JointStateEncoder(self.robot.joint_names)
+        self.command_decoder = CommandArrayDecoder(self.robot.nq)
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
         for topic, interface, setter in (
@@ -213,7 +217,7 @@ class RobotSimNode(ConfiguredNode):
     def on_command_bytes(self, interface: Interface, setter: Callable[[object], None], data: bytes) -> None:
         """A command as the CDR bytes of a Float64MultiArray (a raw subscription): decoded, then `on_command`."""
         try:
-            values = decode_float64_multi_array(data).data.copy()  # the sim may keep it: not a view of the bytes
+            values = self.command_decoder.data(data).copy()  # the sim may keep it: not a view of the bytes
         except CodecError as error:
             self.sim.counters[interface].rejected += 1
             self._refuse(interface, str(error))
@@ -343,11 +347,10 @@ class RobotSimNode(ConfiguredNode):
             set_wrench(message.wrench, sim.measured_wrench)
             self.wrench_publisher.publish(message)
         self.state_publisher.publish(self.state_encoder.encode(stamp, sim.q, sim.velocity, sim.effort))
-        if self.tf is not None and (
-            not self.lockstep or time.monotonic() - self.last_tf_wall >= 1.0 / self.parameter_values["lockstep_tf_rate"]
-        ):
+        now = time.monotonic()
+        if self.tf is not None and self._tf_due(now):
             self._publish_tf(time_msg(stamp_ns))
-        self.last_publish_wall = time.monotonic()
+        self.last_publish_wall = now
 
     # TF ---------------------------------------------------------------------------------
     def _start_tf(self) -> Any | None:
@@ -376,8 +379,17 @@ class RobotSimNode(ConfiguredNode):
             transform.header.stamp = stamp
             set_transform(transform.transform, placement)
 
+    def _tf_due(self, now: float) -> bool:
+        """/tf goes with every state in real time, at most lockstep_tf_rate a wall second in lockstep,
+        and only while someone subscribes: with no reader nothing goes on the wire, and building
+        the message (FK, a transform per link, serialization) costs about as much as a step."""
+        if self.lockstep:
+            if now - self.last_tf_wall < 1.0 / self.parameter_values["lockstep_tf_rate"]:
+                return False
+            self.last_tf_wall = now  # asked again one period later, reader or not
+        return self.tf.get_subscription_count() > 0
+
     def _publish_tf(self, stamp: Any) -> None:
-        self.last_tf_wall = time.monotonic()
         pin.framesForwardKinematics(self.robot.model, self.tf_data, self.sim.q)
         self._set_transforms(self.tf_message.transforms, self.tf_pairs, stamp)
         self.tf.publish(self.tf_message)

@@ -138,6 +138,36 @@ def reference_point_numbers(reference: PoseReference, time_from_start_ns: int = 
     )
 
 
+class ReferencePointValues:
+    """`reference_point_numbers(reference)`'s values in a row (transform, velocity, acceleration)
+    as the bytes ros_adapters.codecs' MultiDOFPointsEncoder takes: the same float64 values.
+
+    The quaternion of the last rotation is kept, keyed by the rotation's bytes: the planar
+    streams' R_d is constant, and R -> quaternion is most of a point's conversion.
+    """
+
+    def __init__(self) -> None:
+        self._rotation = b""
+        self._quaternion = np.zeros(4)
+
+    def __call__(self, reference: PoseReference) -> bytes:
+        rotation = np.ascontiguousarray(reference.rotation, dtype=float).tobytes()
+        if rotation != self._rotation:
+            self._quaternion = np.array(_quaternion_coefficients(reference.rotation))
+            self._rotation = rotation
+        return np.concatenate(
+            (
+                reference.position,
+                self._quaternion,
+                reference.linear_velocity,
+                reference.angular_velocity,
+                reference.linear_acceleration,
+                reference.angular_acceleration,
+            ),
+            dtype=np.float64,
+        ).tobytes()
+
+
 def duration_msg(ns: int) -> Duration:
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 

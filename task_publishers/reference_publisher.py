@@ -38,8 +38,9 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Trajectory, rotation_with_z_along
 from control_core.time import seconds
-from ros_adapters.codecs import MULTI_DOF, CodecError, Stamp, TrajectoryEncoder, TrajectoryLayout, decode_clock
-from ros_adapters.messages import reference_point_numbers
+from ros_adapters.codecs import CodecError, Stamp, TrajectoryEncoder, TrajectoryLayout, decode_clock
+from ros_adapters.codecs.trajectories import MultiDOFPointsEncoder
+from ros_adapters.messages import ReferencePointValues
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, wire_bytes
 from task_publishers.parameters import COMMON_PARAMETERS
 
@@ -102,6 +103,9 @@ class ReferencePublisherNode(ConfiguredNode):
         self.covered_trajectory: Trajectory | None = None  # the trajectory it carried them of
         self._encoder: TrajectoryEncoder | None = None
         self._encoder_header: tuple[TrajectoryLayout, tuple[str, ...], str] | None = None
+        self._points_encoder: MultiDOFPointsEncoder | None = None
+        self._points_header: tuple[tuple[str, ...], str] | None = None
+        self._point_values = ReferencePointValues()
         if self.get_parameter("use_sim_time").value:
             self.create_subscription(Clock, "/clock", self.on_clock, 10, raw=True)
         else:
@@ -144,8 +148,13 @@ class ReferencePublisherNode(ConfiguredNode):
         samples (time_from_start [ns], sample) after stamp_ns."""
         values = self.parameter_values
         frame = values["end_effector_frame"]
-        encoder = self.encoder(MULTI_DOF, [frame] if frame else [], values["frame_id"])
-        return encoder.encode(Stamp.from_ns(stamp_ns), [reference_point_numbers(s, offset) for offset, s in samples])
+        header = ((frame,) if frame else (), values["frame_id"])
+        if header != self._points_header:  # a live parameter change gives a new header: laid out again
+            self._points_encoder, self._points_header = MultiDOFPointsEncoder(*header), header
+        point_values = self._point_values
+        return self._points_encoder.encode(
+            Stamp.from_ns(stamp_ns), [(point_values(sample), Stamp.from_ns(offset)) for offset, sample in samples]
+        )
 
     def encoder(self, layout: TrajectoryLayout, joint_names: list[str], frame_id: str) -> TrajectoryEncoder:
         """The encoder of this header, made again when a live parameter change gives a new one."""

@@ -194,9 +194,7 @@ class CdrWriter:
         try:
             _TIME.pack_into(self.buffer, offset, *stamp)
         except struct.error:
-            raise CodecError(
-                f"{self.type_name}: {what} {tuple(stamp)} does not fit (int32 sec, uint32 nanosec)"
-            ) from None
+            raise _stamp_error(self.type_name, what, stamp) from None
 
     def string(self, value: str) -> None:
         encoded = value.encode()
@@ -232,3 +230,15 @@ class CdrWriter:
     def float64_view(self, offset: int, count: int) -> np.ndarray:
         """A writable view of `count` float64 at `offset` of the buffer (the buffer may not grow after)."""
         return np.frombuffer(self.buffer, FLOAT64, count, offset)
+
+
+def stamp_bytes(stamp: Stamp, type_name: str, what: str = "a stamp") -> bytes:
+    """A Time or Duration's 8 bytes on the wire (4-aligned: the caller puts them at such an offset)."""
+    try:
+        return _TIME.pack(*stamp)
+    except struct.error:
+        raise _stamp_error(type_name, what, stamp) from None
+
+
+def _stamp_error(type_name: str, what: str, stamp: Stamp) -> CodecError:
+    return CodecError(f"{type_name}: {what} {tuple(stamp)} does not fit (int32 sec, uint32 nanosec)")

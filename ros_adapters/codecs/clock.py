@@ -8,10 +8,17 @@ from ros_adapters.codecs.cdr import ENCAPSULATION, CdrReader, CodecError, Stamp
 
 TYPE_NAME = "rosgraph_msgs/Clock"
 _CLOCK = struct.Struct(f"<{len(ENCAPSULATION)}siI")
+_LITTLE_ENDIAN = ENCAPSULATION[:2]  # what CdrReader checks of the encapsulation
+_CLOCK_TIME = struct.Struct(f"<{len(ENCAPSULATION)}xiI")  # the Time after the header, read alone
 
 
 def decode_clock(data: bytes) -> Stamp:
-    """The clock's time; CodecError if the bytes are not a Clock."""
+    """The clock's time; CodecError if the bytes are not a Clock.
+
+    Bytes long enough with the little-endian header are read in one unpack (per /clock tick,
+    no reader); any others go through CdrReader for its checks and its one-line reason."""
+    if len(data) >= _CLOCK.size and data.startswith(_LITTLE_ENDIAN):
+        return Stamp._make(_CLOCK_TIME.unpack_from(data))
     return CdrReader(data, TYPE_NAME).stamp("clock")
 
 

@@ -6,16 +6,22 @@ and manipulability (one labelled dimension) carry this layout.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import CdrReader, CdrWriter
+from ros_adapters.codecs.cdr import ENCAPSULATION, FLOAT64, PAYLOAD_START, CdrReader, CdrWriter
 
 TYPE_NAME = "std_msgs/Float64MultiArray"
 #: The smallest MultiArrayDimension on the wire: an empty label (length + NUL) and two uint32.
 _SMALLEST_DIMENSION = 4 + 1 + 3 + 4 + 4
+#: No dimensions: the header, layout.dim's count, layout.data_offset and data's count (uint32 each),
+#: 4 bytes of padding to the float64 alignment, then the values at byte 20.
+_COMMAND_COUNTS = struct.Struct(f"<{PAYLOAD_START}xI4xI")
+_COMMAND_DATA = _COMMAND_COUNTS.size + 4
+_LITTLE_ENDIAN = ENCAPSULATION[:2]  # what CdrReader checks of the encapsulation
 
 
 class Dimension(NamedTuple):
@@ -45,6 +51,30 @@ def decode_float64_multi_array(data: bytes) -> Float64MultiArrayValues:
     )
     data_offset = reader.uint32("layout.data_offset")
     return Float64MultiArrayValues(dims, data_offset, reader.float64s("data"))
+
+
+class CommandArrayDecoder:
+    """The data of Float64MultiArrays of `length` values and no dimensions (the command topics'
+    layout), as `decode_float64_multi_array(data).data` gives it.
+
+    Bytes of that layout are read with one unpack of the counts (per command, no reader); any
+    others go through `decode_float64_multi_array`, for its checks and its one-line reason.
+    As there, bytes after the values are ignored.
+    """
+
+    __slots__ = ("_size", "length")
+
+    def __init__(self, length: int) -> None:
+        self.length = length
+        self._size = _COMMAND_DATA + 8 * length
+
+    def data(self, data: bytes) -> np.ndarray:
+        """The values, a read-only view into the bytes; CodecError if they are not a Float64MultiArray."""
+        if self.length and len(data) >= self._size and data.startswith(_LITTLE_ENDIAN):
+            dims, count = _COMMAND_COUNTS.unpack_from(data)
+            if dims == 0 and count == self.length:
+                return np.frombuffer(data, FLOAT64, count, _COMMAND_DATA)
+        return decode_float64_multi_array(data).data
 
 
 class Float64MultiArrayEncoder:

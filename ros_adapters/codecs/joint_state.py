@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import CdrReader, CdrWriter, Stamp, StringsCache
+from ros_adapters.codecs.cdr import FLOAT64, CdrReader, CdrWriter, Stamp, StringsCache, stamp_bytes
 
 TYPE_NAME = "sensor_msgs/JointState"
 
@@ -45,10 +45,11 @@ class JointStateDecoder:
 
 
 class JointStateEncoder:
-    """Encodes JointStates of fixed names into one preallocated buffer.
+    """Encodes JointStates of fixed names from bytes laid out once.
 
-    The header's frame_id and the names are encoded once; each `encode` writes the stamp and
-    the arrays in place. Arrays of new lengths lay the buffer out again (once per change).
+    The header's frame_id, the names and each array's count and padding are encoded once per
+    set of array lengths (again when they change); each `encode` joins those bytes with the
+    stamp's and the arrays' own, with no writes field by field.
     """
 
     def __init__(self, names: Sequence[str], frame_id: str = "") -> None:
@@ -58,12 +59,15 @@ class JointStateEncoder:
 
     def _lay_out(self, lengths: tuple[int, int, int]) -> None:
         writer = CdrWriter(TYPE_NAME)
-        self._stamp_offset = writer.stamp(Stamp(0, 0))
+        stamp_offset = writer.stamp(Stamp(0, 0))
         writer.string(self.frame_id)
         writer.strings(self.names)
         offsets = [writer.float64s(np.zeros(length)) for length in lengths]
-        self._writer = writer
-        self._arrays = [writer.float64_view(offset, length) for offset, length in zip(offsets, lengths, strict=True)]
+        template = bytes(writer.buffer)
+        # The bytes between the stamp and the three arrays (what each encode leaves as laid out).
+        starts = [0, stamp_offset + 8] + [offset + 8 * length for offset, length in zip(offsets, lengths, strict=True)]
+        ends = [stamp_offset, *offsets, len(template)]
+        self._pieces = tuple(template[start:end] for start, end in zip(starts, ends, strict=True))
         self._lengths = lengths
 
     def encode(self, stamp: Stamp, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> bytes:
@@ -71,7 +75,17 @@ class JointStateEncoder:
         lengths = (len(position), len(velocity), len(effort))
         if lengths != self._lengths:
             self._lay_out(lengths)
-        self._writer.stamp_at(self._stamp_offset, stamp, "header.stamp")
-        for array, values in zip(self._arrays, (position, velocity, effort), strict=True):
-            array[:] = values
-        return bytes(self._writer.buffer)
+        header, before_position, before_velocity, before_effort, after = self._pieces
+        return b"".join(
+            (
+                header,
+                stamp_bytes(stamp, TYPE_NAME, "header.stamp"),
+                before_position,
+                np.asarray(position, FLOAT64).tobytes(),
+                before_velocity,
+                np.asarray(velocity, FLOAT64).tobytes(),
+                before_effort,
+                np.asarray(effort, FLOAT64).tobytes(),
+                after,
+            )
+        )

@@ -14,12 +14,26 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import PAYLOAD_START, CdrReader, CdrWriter, Stamp, StringsCache
+from ros_adapters.codecs.cdr import (
+    ENCAPSULATION,
+    PAYLOAD_START,
+    CdrReader,
+    CdrWriter,
+    CodecError,
+    Stamp,
+    StringsCache,
+    stamp_bytes,
+)
 
 MULTI_DOF_TYPE_NAME = "trajectory_msgs/MultiDOFJointTrajectory"
 JOINT_TYPE_NAME = "trajectory_msgs/JointTrajectory"
 TRANSFORM_WIDTH = 7
 TWIST_WIDTH = 6
+#: A MultiDOFPointsEncoder point: one transform, one velocity and one acceleration.
+POINT_VALUES = TRANSFORM_WIDTH + 2 * TWIST_WIDTH
+_POINT_BYTES = 8 * POINT_VALUES
+_VELOCITY_START = 8 * TRANSFORM_WIDTH
+_ACCELERATION_START = _VELOCITY_START + 8 * TWIST_WIDTH
 
 
 class MultiDOFPoint(NamedTuple):
@@ -113,16 +127,21 @@ class TrajectoryDecoder:
         return TrajectoryValues(stamp, frame_id, joint_names, tuple(layout.read_point(reader) for _ in range(count)))
 
 
+def _header_writer(type_name: str, joint_names: Sequence[str], frame_id: str) -> CdrWriter:
+    """A writer holding a trajectory's header (its stamp zero) and joint_names."""
+    writer = CdrWriter(type_name)
+    writer.stamp(Stamp(0, 0))
+    writer.string(frame_id)
+    writer.strings(tuple(joint_names))
+    return writer
+
+
 class TrajectoryEncoder:
     """Encodes trajectories of one type, frame_id and set of joint names (the header encoded once)."""
 
     def __init__(self, layout: TrajectoryLayout, joint_names: Sequence[str], frame_id: str = "") -> None:
         self.layout = layout
-        writer = CdrWriter(layout.type_name)
-        writer.stamp(Stamp(0, 0))
-        writer.string(frame_id)
-        writer.strings(tuple(joint_names))
-        self._prefix = bytes(writer.buffer)
+        self._prefix = bytes(_header_writer(layout.type_name, joint_names, frame_id).buffer)
 
     def encode(self, stamp: Stamp, points: Sequence[MultiDOFPoint] | Sequence[JointPoint]) -> bytes:
         """The message's bytes (CodecError for a stamp out of range or arrays of the wrong shape)."""
@@ -133,3 +152,60 @@ class TrajectoryEncoder:
         for point in points:
             write_point(writer, point)
         return bytes(writer.buffer)
+
+
+class MultiDOFPointsEncoder:
+    """Encodes MultiDOFJointTrajectories whose points hold one transform, one velocity and one
+    acceleration each (the `reference` topic's layout), from bytes laid out once per point count.
+
+    A point is given as its POINT_VALUES float64 in a row, little endian (the transform's 7,
+    the velocity's 6, the acceleration's 6), and its time_from_start; `encode` joins them with
+    the header and the counts and padding between, and gives the bytes
+    `TrajectoryEncoder(MULTI_DOF, joint_names, frame_id).encode` gives for the same values.
+    """
+
+    def __init__(self, joint_names: Sequence[str], frame_id: str = "") -> None:
+        header = bytes(_header_writer(MULTI_DOF_TYPE_NAME, joint_names, frame_id).buffer)
+        self._header = header
+        self._after_stamp = header[PAYLOAD_START + 8 :]  # frame_id and joint_names
+        self._layouts: dict[int, tuple[bytes, list[tuple[bytes, bytes, bytes, bytes]]]] = {}
+
+    def _lay_out(self, points: int) -> tuple[bytes, list[tuple[bytes, bytes, bytes, bytes]]]:
+        """The points' count, and per point the bytes before each of its records and its time_from_start."""
+        writer = CdrWriter(MULTI_DOF_TYPE_NAME, self._header)
+        writer.uint32(points)
+        count_end = len(writer.buffer)
+        edges = []  # (start, end) of each record's values and of each time_from_start, in order
+        for _ in range(points):
+            for width in (TRANSFORM_WIDTH, TWIST_WIDTH, TWIST_WIDTH):
+                writer.float64_records(np.zeros((1, width)), width, "points")
+                edges.append((len(writer.buffer) - 8 * width, len(writer.buffer)))
+            time_offset = writer.stamp(Stamp(0, 0))
+            edges.append((time_offset, time_offset + 8))
+        template = bytes(writer.buffer)
+        starts = [count_end, *(end for _, end in edges)][: len(edges)]  # where each gap starts
+        gaps = [template[start:end] for start, (end, _) in zip(starts, edges, strict=True)]
+        layout = (template[len(self._header) : count_end], [tuple(gaps[k : k + 4]) for k in range(0, len(gaps), 4)])
+        self._layouts[points] = layout
+        return layout
+
+    def encode(self, stamp: Stamp, points: Sequence[tuple[bytes, Stamp]]) -> bytes:
+        """The message's bytes (CodecError for a stamp out of range or a point not of POINT_VALUES float64)."""
+        count, gaps = self._layouts.get(len(points)) or self._lay_out(len(points))
+        parts = [ENCAPSULATION, stamp_bytes(stamp, MULTI_DOF_TYPE_NAME, "header.stamp"), self._after_stamp, count]
+        for (before_transform, before_velocity, before_acceleration, before_time), (values, time_from_start) in zip(
+            gaps, points, strict=True
+        ):
+            if len(values) != _POINT_BYTES:
+                raise CodecError(f"{MULTI_DOF_TYPE_NAME}: a point of {len(values)} bytes, not {POINT_VALUES} float64")
+            parts += (
+                before_transform,
+                values[:_VELOCITY_START],
+                before_velocity,
+                values[_VELOCITY_START:_ACCELERATION_START],
+                before_acceleration,
+                values[_ACCELERATION_START:],
+                before_time,
+                stamp_bytes(time_from_start, MULTI_DOF_TYPE_NAME, "points.time_from_start"),
+            )
+        return b"".join(parts)
