@@ -38,10 +38,28 @@ effector is S or below it), expressed in S and taken about o_S:
     f_S = R_S^T sum f,     m_S = R_S^T sum (m + (p - o_S) x f)
 
 The robot's own tool inertia is not part of the reading (the shipped tools are massless).
+
+Which pairs to test (the broad phase). A dynamics sub-step needs tau_env at a new q, and most pairs
+are far apart and stay so. `evaluate` at q_0 takes every pair's signed distance s_i(q_0) from coal
+and anchors there. As q goes from q_0 along the segment to q, a point p of the robot geometry g of
+pair i moves by at most
+
+    |p(q) - p(q_0)| <= sum_k |q_k - q_0k| max |dp/dq_k| <= L (r_g + pi_g L),   L = ||q - q_0||_1
+
+since |dp/dq_k| = |omega_k x (p - o_k)| <= |p - o_k| for a revolute joint k that moves g, and 1 for
+a prismatic one; |p - o_k| <= a_g + P_g |q|: the joint placements' lengths from k out to g's joint,
+g's bounding sphere about that joint's origin, and |q_m| of the prismatic joints m between (P_g
+their 0/1 row). So r_g = max(unit_g, a_g + P_g |q_0|), unit_g = 1 when a prismatic joint moves g,
+and pi_g = 1 when P_g is not zero (those |q_m| grow by at most L). A distance between sets changes
+no more than their points move: s_i(q) >= s_i(q_0) - L (r_g + pi_g L), so pair i cannot touch
+before L reaches L*_i, where L (r_g + pi_g L) = s_i(q_0) - SCREEN_MARGIN (the margin covers coal's
+tolerances), and `joint_torques` asks coal only about the pairs with L >= L*_i. The bound holds for
+any q, however the robot got there: a q far from the anchor only tests more pairs.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -54,6 +72,9 @@ from control_core.world.geometry import WORLD_PREFIX, add_world
 
 #: v_s [m/s]: below about this slip speed the friction fades smoothly to zero.
 DEFAULT_SLIP_VELOCITY = 0.01
+#: [m]: the broad phase takes a pair closer than this at its anchor as touching (coal's GJK/EPA
+#: tolerances are 1e-6 m and below).
+SCREEN_MARGIN = 1e-4
 
 _WORLD_ALIGNED, _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.WORLD
 
@@ -140,6 +161,38 @@ def _beyond(model: pin.Model, frame: int, ancestor: int) -> bool:
         frame = model.frames[frame].parentFrame
 
 
+def _lever_bounds(
+    model: pin.Model, geometry_model: pin.GeometryModel, robot_ids: list[int]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The broad phase's constants of each robot geometry g (module docstring, "Which pairs to
+    test"): a_g and the 0/1 row P_g (the prismatic joints between a revolute joint and g) of the
+    lever bound a_g + P_g |q|, unit_g (1 when a prismatic joint moves g) and pi_g (P_g not zero).
+    Every joint is revolute or prismatic, one coordinate each (RobotModel refuses the others)."""
+    prismatic_joints = {j for j in range(1, model.njoints) if model.joints[j].shortname().startswith("JointModelP")}
+    size = len(robot_ids)
+    static, prismatic, unit = np.zeros(size), np.zeros((size, model.nv)), np.zeros(size)
+    for row, geometry_id in enumerate(robot_ids):
+        body = geometry_model.geometryObjects[geometry_id]
+        shape = body.geometry
+        shape.computeLocalAABB()
+        centre = body.placement.translation + body.placement.rotation @ shape.aabb_center
+        length = float(np.linalg.norm(centre)) + float(shape.aabb_radius)  # max |x| over g, in joint j's frame
+        between: list[int] = []  # the prismatic joints k in (i, j] of the joint i reached
+        joint = body.parentJoint
+        while joint > 0:  # from j to the root: `length` bounds |p - o_i| at joint i, less the |q_k|
+            if joint in prismatic_joints:
+                unit[row] = 1.0
+                between.append(model.joints[joint].idx_v)
+            else:
+                static[row] = max(static[row], length)
+                prismatic[row, between] = 1.0
+            length += float(np.linalg.norm(model.jointPlacements[joint].translation))
+            joint = model.parents[joint]
+    # a geometry of no extent on a joint's axis would have no lever: the smallest positive one instead
+    # (a larger bound is still a bound), so L* = s / r is finite
+    return np.maximum(static, np.finfo(float).tiny), prismatic, unit, prismatic.any(axis=1)
+
+
 class ContactModel:
     """Contact forces of one robot in one world, the push on its end effector, and the wrist sensor.
 
@@ -150,11 +203,16 @@ class ContactModel:
         sensor_frame: the wrist sensor's frame, or None for no sensor.
         slip_velocity: v_s [m/s] > 0 of the regularized friction.
 
-    `evaluate(q, qd, push)` runs, on the model's own data, forward kinematics, the geometry
-    placements and coal's boolean test of every pair in one call (pinocchio's computeCollisions,
-    stopping at the first overlap); only when something overlaps (or pushes) the Jacobians
-    (computeJointJacobians) and, per overlapping pair, the signed distance (computeDistance); and
-    returns the `Interaction` (`idle` when nothing touches or pushes).
+    Two evaluations, on the model's own data, after the Jacobians (computeJointJacobians, which
+    runs the forward kinematics) and the geometry placements:
+    - `evaluate(q, qd, push)`: the whole `Interaction` (contacts, tau_env, the sensor's wrench).
+      It anchors the broad phase (module docstring, "Which pairs to test") at q from every pair's
+      signed distance (coal's computeDistances) the first time and whenever the broad phase can
+      no longer rule out a pair that was apart at its anchor; otherwise it measures its candidates.
+    - `joint_torques(q, qd, push)`: tau_env alone (None when nothing acts), what a dynamics
+      sub-step needs: coal's signed distance of the broad phase's candidates only, and no
+      pinocchio call at all when there are none and no push.
+    Both give the same tau_env at the same state.
     """
 
     def __init__(
@@ -181,7 +239,8 @@ class ContactModel:
         robot_ids = [i for i, g in enumerate(geometry_model.geometryObjects) if g.parentJoint > 0]
         world_ids = add_world(world, geometry_model)
         self._pairs: list[tuple[int, str, str, float, float, float, bool]] = []
-        for robot_id in robot_ids:
+        pair_bodies = []  # the row of each pair's robot geometry in `robot_ids`
+        for row, robot_id in enumerate(robot_ids):
             body = geometry_model.geometryObjects[robot_id]
             sensed = self.sensor is not None and _beyond(model, body.parentFrame, self.sensor)
             for world_id, item in zip(world_ids, world.objects, strict=True):
@@ -198,11 +257,20 @@ class ContactModel:
                         sensed,
                     )
                 )
+                pair_bodies.append(row)
         self.geometry_model = geometry_model
         self.push_sensed = self.sensor is not None and _beyond(model, self.end_effector, self.sensor)
         self._data = model.createData()
         self._geometry_data = pin.GeometryData(geometry_model)
         self._idle = Interaction((), np.zeros(model.nv), np.zeros(6))  # nothing to touch, no push
+        self._levers = tuple(array[pair_bodies] for array in _lever_bounds(model, geometry_model, robot_ids))
+        everything = list(range(len(self._pairs)))
+        #: The broad phase's anchor q_0, and each pair's L*_i (ascending, the pairs in that order):
+        #: pair i can touch at q only once ||q - q_0||_1 >= L*_i. No anchor: every pair is tested.
+        self._anchor: np.ndarray | None = None
+        self._thresholds: list[float] = [-math.inf] * len(everything)
+        self._order: list[int] = everything
+        self._touching_at_anchor = 0  # how many pairs overlapped there (the first L*_i, all -inf)
 
     @property
     def has_pairs(self) -> bool:
@@ -218,18 +286,33 @@ class ContactModel:
     def world_geometry_names(self) -> list[str]:
         return [g.name.removeprefix(WORLD_PREFIX) for g in self.geometry_model.geometryObjects if g.parentJoint == 0]
 
+    def candidates(self, q: np.ndarray) -> list[int]:
+        """The pairs (ascending indices) the broad phase cannot rule out at q: those with
+        ||q - q_0||_1 >= L*_i (module docstring); every pair before the broad phase has an anchor."""
+        return self._order if self._anchor is None else self._near(q)[0]
+
+    def _near(self, q: np.ndarray) -> tuple[list[int], bool]:
+        """`candidates(q)` with an anchor, and whether they are only the pairs already touching at it."""
+        reach = sum(map(abs, (q - self._anchor).tolist()))  # ||q - q_0||_1, on floats (a third of numpy's cost)
+        count = bisect.bisect_right(self._thresholds, reach)
+        return sorted(self._order[:count]), count == self._touching_at_anchor
+
     def evaluate(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> Interaction:
-        """The contacts, tau_env and the sensor's wrench at (q, qd) with the push (module docstring)."""
+        """The contacts, tau_env and the sensor's wrench at (q, qd) with the push (module docstring).
+
+        The broad phase is anchored again at q (every pair's signed distance) whenever it cannot
+        rule out a pair that was apart at its anchor; otherwise only its candidates are measured."""
         if push is None and not self._pairs:
             return self._idle
         model, data = self.robot.model, self._data
-        geometry_model, geometry_data = self.geometry_model, self._geometry_data
-        # the common case, nothing touching, in one C++ call: forward kinematics, the geometry
-        # placements and coal's boolean tests (stopping at the first overlap); no Jacobians
-        touching = bool(self._pairs) and pin.computeCollisions(model, data, geometry_model, geometry_data, q, True)
+        pin.computeJointJacobians(model, data, q)  # the forward kinematics, and the Jacobians
+        touching = []
+        if self._pairs:
+            pin.updateGeometryPlacements(model, data, self.geometry_model, self._geometry_data)
+            pairs, settled = (None, False) if self._anchor is None else self._near(q)
+            touching = self._touching(pairs) if settled else self._screen(q)
         if not touching and push is None:
             return self._idle
-        pin.computeJointJacobians(model, data, q)  # the same forward kinematics, and the Jacobians
         torques = np.zeros(model.nv)
         sensor_force, sensor_torque = np.zeros(3), np.zeros(3)
         sensor_origin = np.zeros(3)
@@ -238,28 +321,20 @@ class ContactModel:
             sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
             sensor_origin = sensor_placement.translation
         contacts: list[ContactPoint] = []
-        if touching:
-            for index, pair in enumerate(self._pairs):
-                # coal's boolean test first (about half a distance's cost); the signed distance,
-                # normal and witness points only for the pairs that overlap
-                if not pin.computeCollision(geometry_model, geometry_data, index):
-                    continue
-                result = pin.computeDistance(geometry_model, geometry_data, index)
-                if result.min_distance >= 0.0:
-                    continue
-                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
-                contact, wrench = self._contact(pair, result, (jacobian @ qd).tolist())
-                contacts.append(contact)
-                torques += jacobian.T @ np.array(wrench)
-                if contact.sensed:
-                    sensor_force += contact.force
-                    sensor_torque += _cross(contact.point - sensor_origin, contact.force)
+        for index, result in touching:
+            pair = self._pairs[index]
+            jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
+            px, py, pz, nx, ny, nz, depth, depth_rate, wrench = self._contact(pair, result, (jacobian @ qd).tolist())
+            point, force = np.array([px, py, pz]), np.array(wrench[:3])
+            contacts.append(
+                ContactPoint(pair[1], pair[2], point, np.array([nx, ny, nz]), depth, depth_rate, force, pair[6])
+            )
+            torques += jacobian.T @ np.array(wrench)
+            if pair[6]:
+                sensor_force += force
+                sensor_torque += _cross(point - sensor_origin, force)
         if push is not None:
-            rotation = pin.updateFramePlacement(model, data, push.frame).rotation
-            force, torque = rotation @ push.force, rotation @ push.torque
-            end_effector = pin.updateFramePlacement(model, data, self.end_effector).translation
-            jacobian = pin.getFrameJacobian(model, data, self.end_effector, _WORLD_ALIGNED)
-            torques += jacobian.T @ np.concatenate([force, torque])
+            force, torque, end_effector = self._push(push, torques)
             if self.push_sensed:
                 sensor_force += force
                 sensor_torque += torque + _cross(end_effector - sensor_origin, force)
@@ -270,14 +345,79 @@ class ContactModel:
             sensor_wrench = np.concatenate([rotation.T @ sensor_force, rotation.T @ sensor_torque])
         return Interaction(tuple(contacts), torques, sensor_wrench)
 
-    def _contact(self, pair: tuple, result: object, twist: list[float]) -> tuple[ContactPoint, list[float]]:
+    def joint_torques(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> np.ndarray | None:
+        """tau_env (n,) at (q, qd) with the push, as `evaluate` gives it, or None when nothing acts:
+        coal's signed distance only for the broad phase's `candidates(q)`, no pinocchio call at all
+        when there are none and no push. The anchor stays where `evaluate` put it."""
+        pairs = self.candidates(q) if self._pairs else []
+        if not pairs and push is None:
+            return None
+        model, data = self.robot.model, self._data
+        pin.computeJointJacobians(model, data, q)
+        torques = None
+        if pairs:
+            pin.updateGeometryPlacements(model, data, self.geometry_model, self._geometry_data)
+            for index, result in self._touching(pairs):
+                pair = self._pairs[index]
+                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
+                torque = jacobian.T @ np.array(self._contact(pair, result, (jacobian @ qd).tolist())[-1])
+                torques = torque if torques is None else torques + torque
+        if push is not None:
+            if torques is None:
+                torques = np.zeros(model.nv)
+            self._push(push, torques)
+        return torques
+
+    def _touching(self, pairs: list[int]) -> list[tuple[int, object]]:
+        """(index, coal's distance result) of the pairs among `pairs` that overlap (after the
+        geometry placements)."""
+        geometry_model, geometry_data = self.geometry_model, self._geometry_data
+        touching = []
+        for index in pairs:
+            result = pin.computeDistance(geometry_model, geometry_data, index)
+            if result.min_distance < 0.0:
+                touching.append((index, result))
+        return touching
+
+    def _screen(self, q: np.ndarray) -> list[tuple[int, object]]:
+        """Anchor the broad phase at q_0 = q (after the geometry placements) from every pair's signed
+        distance s_i(q_0): L*_i, the smallest L with L (r_i + pi_i L) >= s_i - SCREEN_MARGIN (module
+        docstring); the pairs that overlap, as `_touching` gives them."""
+        geometry_data = self._geometry_data
+        pin.computeDistances(self.geometry_model, geometry_data)
+        results = geometry_data.distanceResults
+        distances = [result.min_distance for result in results]
+        static, prismatic, unit, quadratic = self._levers
+        lever = np.maximum(static + prismatic @ np.abs(q), unit)  # > 0: _lever_bounds keeps it so
+        gap = np.array(distances) - SCREEN_MARGIN
+        growing = 0.5 * (np.sqrt(lever * lever + 4.0 * np.maximum(gap, 0.0)) - lever)
+        thresholds = np.where(gap <= 0.0, -math.inf, np.where(quadratic, growing, gap / lever))
+        order = np.argsort(thresholds, kind="stable")
+        self._anchor = np.array(q, dtype=float)
+        self._thresholds, self._order = thresholds[order].tolist(), order.tolist()
+        self._touching_at_anchor = int(np.count_nonzero(gap <= 0.0))
+        return [(index, results[index]) for index, distance in enumerate(distances) if distance < 0.0]
+
+    def _push(self, push: ExternalWrench, torques: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Add the push's J_ee^T [f; m] to `torques` (after computeJointJacobians); f, m in world
+        axes and the end effector's origin."""
+        model, data = self.robot.model, self._data
+        rotation = pin.updateFramePlacement(model, data, push.frame).rotation
+        force, torque = rotation @ push.force, rotation @ push.torque
+        end_effector = pin.updateFramePlacement(model, data, self.end_effector).translation
+        jacobian = pin.getFrameJacobian(model, data, self.end_effector, _WORLD_ALIGNED)
+        torques += jacobian.T @ np.concatenate([force, torque])
+        return force, torque, end_effector
+
+    def _contact(self, pair: tuple, result: object, twist: list[float]) -> tuple:
         """One touching pair, its body moving with `twist` [v; omega] (pinocchio's WORLD convention:
-        v the velocity of the body's point at the world origin, world axes): the contact point and
-        force, and the wrench [f; p x f] about the world origin.
+        v the velocity of the body's point at the world origin, world axes): the contact point p
+        (px, py, pz), the normal n (nx, ny, nz), d, d' and the wrench [f; p x f] about the world
+        origin (a list).
 
         The arithmetic is on Python floats: on 3-vectors it costs a tenth of numpy's per operation,
         and this runs at every sub-step of a press (the module docstring's formulas, unchanged)."""
-        _, body, item, stiffness, damping, friction, sensed = pair
+        _, _, _, stiffness, damping, friction, _ = pair
         nx, ny, nz = (-result.normal).tolist()  # coal's normal points from the robot body into the object
         a, b = result.getNearestPoint1().tolist(), result.getNearestPoint2().tolist()
         px, py, pz = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])
@@ -293,7 +433,4 @@ class ContactModel:
             ratio = -friction * pushing * math.tanh(speed / self.slip_velocity) / speed
             fx, fy, fz = fx + ratio * tx, fy + ratio * ty, fz + ratio * tz
         wrench = [fx, fy, fz, py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx]
-        contact = ContactPoint(
-            body, item, np.array([px, py, pz]), np.array([nx, ny, nz]), depth, depth_rate, np.array(wrench[:3]), sensed
-        )
-        return contact, wrench
+        return px, py, pz, nx, ny, nz, depth, depth_rate, wrench

@@ -471,10 +471,15 @@ class SimulatedRobot:
         h = self.dt / substeps
         q, qd = self.q, self.velocity
         tau = constant_torque
-        for _ in range(substeps):
+        # the first sub-step's state is the one `_sense` evaluated; the others need tau_env alone,
+        # from the pairs the contact model's broad phase (anchored by that evaluation) keeps
+        environment = self._environment_torques(q, qd)
+        contact = None if environment is None else self.contact
+        for substep in range(substeps):
             if torque_of is not None:
                 tau = self._effort_clamp(torque_of(q, qd))
-            environment = self._environment_torques(q, qd)
+            if substep and contact is not None:
+                environment = contact.joint_torques(q, qd, self.push)
             q, qd = dynamics.substep(q, qd, tau if environment is None else tau + environment, h)
             if self.enforce_limits:
                 q, qd = self._within_limits(q, qd)
