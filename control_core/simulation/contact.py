@@ -270,7 +270,9 @@ class ContactModel:
         self._anchor: np.ndarray | None = None
         self._thresholds: list[float] = [-math.inf] * len(everything)
         self._order: list[int] = everything
-        self._touching_at_anchor = 0  # how many pairs overlapped there (the first L*_i, all -inf)
+        #: The pairs that overlapped at the anchor (L*_i = -inf), and the first finite L*_i.
+        self._settled: list[int] = []
+        self._first_apart = math.inf
 
     @property
     def has_pairs(self) -> bool:
@@ -292,10 +294,11 @@ class ContactModel:
         return self._order if self._anchor is None else self._near(q)[0]
 
     def _near(self, q: np.ndarray) -> tuple[list[int], bool]:
-        """`candidates(q)` with an anchor, and whether they are only the pairs already touching at it."""
+        """`candidates(q)` with an anchor, and whether they are only the pairs that overlapped at it."""
         reach = sum(map(abs, (q - self._anchor).tolist()))  # ||q - q_0||_1, on floats (a third of numpy's cost)
-        count = bisect.bisect_right(self._thresholds, reach)
-        return sorted(self._order[:count]), count == self._touching_at_anchor
+        if reach < self._first_apart:
+            return self._settled, True
+        return sorted(self._order[: bisect.bisect_right(self._thresholds, reach)]), False
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> Interaction:
         """The contacts, tau_env and the sensor's wrench at (q, qd) with the push (module docstring).
@@ -314,35 +317,32 @@ class ContactModel:
         if not touching and push is None:
             return self._idle
         torques = np.zeros(model.nv)
-        sensor_force, sensor_torque = np.zeros(3), np.zeros(3)
-        sensor_origin = np.zeros(3)
-        if self.sensor is not None:
-            # the SE3 updateFramePlacement returns (reading data.oMf copies the frames' vector)
-            sensor_placement = pin.updateFramePlacement(model, data, self.sensor)
-            sensor_origin = sensor_placement.translation
+        sensed = np.zeros(6)  # what the sensor feels: the sum of [f; m + p x f] about the world origin
         contacts: list[ContactPoint] = []
         for index, result in touching:
             pair = self._pairs[index]
             jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
-            px, py, pz, nx, ny, nz, depth, depth_rate, wrench = self._contact(pair, result, (jacobian @ qd).tolist())
-            point, force = np.array([px, py, pz]), np.array(wrench[:3])
-            contacts.append(
-                ContactPoint(pair[1], pair[2], point, np.array([nx, ny, nz]), depth, depth_rate, force, pair[6])
-            )
-            torques += jacobian.T @ np.array(wrench)
+            px, py, pz, nx, ny, nz, depth, depth_rate, wrench = self._contact(pair, result, jacobian.dot(qd).tolist())
+            force = np.array(wrench[:3])
+            point, normal = np.array([px, py, pz]), np.array([nx, ny, nz])
+            contacts.append(ContactPoint(pair[1], pair[2], point, normal, depth, depth_rate, force, pair[6]))
+            torques += np.dot(wrench, jacobian)  # J^T F (np.dot: a third of the cost of @ on these sizes)
             if pair[6]:
-                sensor_force += force
-                sensor_torque += _cross(point - sensor_origin, force)
+                sensed += wrench
         if push is not None:
             force, torque, end_effector = self._push(push, torques)
             if self.push_sensed:
-                sensor_force += force
-                sensor_torque += torque + _cross(end_effector - sensor_origin, force)
+                sensed[:3] += force
+                sensed[3:] += torque + _cross(end_effector, force)
         if self.sensor is None:
             sensor_wrench = np.zeros(6)
         else:
-            rotation = sensor_placement.rotation
-            sensor_wrench = np.concatenate([rotation.T @ sensor_force, rotation.T @ sensor_torque])
+            # the SE3 updateFramePlacement returns (reading data.oMf copies the frames' vector); about
+            # o_S the moment is m - o_S x f, and [R^T f; R^T m_S] is the rows [f, m_S] times R
+            sensor = pin.updateFramePlacement(model, data, self.sensor)
+            force = sensed[:3]
+            moment = sensed[3:] - _cross(sensor.translation, force)
+            sensor_wrench = np.dot(np.array([force, moment]), sensor.rotation).ravel()
         return Interaction(tuple(contacts), torques, sensor_wrench)
 
     def joint_torques(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> np.ndarray | None:
@@ -360,7 +360,7 @@ class ContactModel:
             for index, result in self._touching(pairs):
                 pair = self._pairs[index]
                 jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
-                torque = jacobian.T @ np.array(self._contact(pair, result, (jacobian @ qd).tolist())[-1])
+                torque = np.dot(self._contact(pair, result, jacobian.dot(qd).tolist())[-1], jacobian)
                 torques = torque if torques is None else torques + torque
         if push is not None:
             if torques is None:
@@ -395,7 +395,9 @@ class ContactModel:
         order = np.argsort(thresholds, kind="stable")
         self._anchor = np.array(q, dtype=float)
         self._thresholds, self._order = thresholds[order].tolist(), order.tolist()
-        self._touching_at_anchor = int(np.count_nonzero(gap <= 0.0))
+        overlapped = int(np.count_nonzero(gap <= 0.0))
+        self._settled = sorted(self._order[:overlapped])
+        self._first_apart = self._thresholds[overlapped] if overlapped < len(self._thresholds) else math.inf
         return [(index, results[index]) for index, distance in enumerate(distances) if distance < 0.0]
 
     def _push(self, push: ExternalWrench, torques: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -418,7 +420,8 @@ class ContactModel:
         The arithmetic is on Python floats: on 3-vectors it costs a tenth of numpy's per operation,
         and this runs at every sub-step of a press (the module docstring's formulas, unchanged)."""
         _, _, _, stiffness, damping, friction, _ = pair
-        nx, ny, nz = (-result.normal).tolist()  # coal's normal points from the robot body into the object
+        nx, ny, nz = result.normal.tolist()
+        nx, ny, nz = -nx, -ny, -nz  # coal's normal points from the robot body into the object
         a, b = result.getNearestPoint1().tolist(), result.getNearestPoint2().tolist()
         px, py, pz = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])
         vx, vy, vz, wx, wy, wz = twist
