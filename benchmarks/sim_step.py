@@ -9,13 +9,15 @@ the interface under test, so the robot keeps moving through different configurat
 - effort: tau = G(q) + K (q_d - q) - B qdot (gravity compensation and a joint PD, computed
   untimed from the state), integrated in 10 sub-steps: 10 aba calls a step;
 - effort in kr5_table (robot_sim -p world:=kr5_table): the same PD motion, which stays clear of
-  the table, so each sub-step runs the contact model's checks and finds nothing; and a press:
-  the tool held 2 mm into the table top by the PD (one contact at every sub-step: distance,
-  normal, friction and J^T f);
+  the table, so each sub-step runs the contact model's broad phase and finds nothing near; and a
+  press: the tool held 2 mm into the table top by the PD (one contact at every sub-step: coal's
+  signed distance, normal, friction and J^T f). These three rows run one step of each in turn,
+  so the pressing / plain ratio is taken under the same load, and are CPU time (process_time_ns);
 - velocity / position with lower_level_control: control_core.simulation.drives CascadedDrives(robot,
   DriveGains.for_robot(robot), dt / substeps, model=dynamics.model), sampled at each of the
   10 sub-steps (drive torque with G(q), then aba).
-Each step is timed alone with perf_counter_ns after a warm-up, the garbage collector off.
+Each step is timed alone with perf_counter_ns (the three effort rows: process_time_ns) after a
+warm-up, the garbage collector off.
 "per sub-step" is the step's median over its 10 sub-steps; the rows below split a sub-step.
 
 Run alone: python -m benchmarks.sim_step
@@ -110,12 +112,38 @@ def measure_steps(
     time_steps(sim, before, WARMUP)
     with collector_off():
         times = time_steps(sim, lambda k: before(k + WARMUP), count)
+    return step_row(label, sim, times, substeps)
+
+
+def step_row(label: str, sim: SimulatedRobot, times: np.ndarray, substeps: int | None) -> dict[str, Any]:
+    """The row of a sim's step times [ns]."""
     row = {"label": label, **statistics_us(times)}
     row["budget_percent"] = 100.0 * row["median_us"] / (DT * 1e6)
     if substeps:
         row["substep_us"] = row["median_us"] / substeps
     row["final_q"] = sim.q.tolist()
     return row
+
+
+def measure_alternated(
+    labels: list[str], sims: list[SimulatedRobot], befores: list[Callable[[int], None]], count: int, substeps: int
+) -> list[dict[str, Any]]:
+    """`measure_steps` of several sims, one step of each in turn, so that their ratios are taken
+    under the same load (the machine's load drifts over a row's seconds), in CPU time
+    (process_time_ns: time slices given to other processes are not counted)."""
+    for sim, before in zip(sims, befores, strict=True):
+        time_steps(sim, before, WARMUP)
+    times = np.empty((len(sims), count), dtype=np.int64)
+    clock = time.process_time_ns
+    with collector_off():
+        for index in range(WARMUP, WARMUP + count):
+            for row, (sim, before) in enumerate(zip(sims, befores, strict=True)):
+                before(index)
+                start = clock()
+                sim.step()
+                times[row, index - WARMUP] = clock() - start
+    rows = zip(labels, sims, times, strict=True)
+    return [step_row(label, sim, row_times, substeps) for label, sim, row_times in rows]
 
 
 def measure_calls(label: str, call: Callable[[int], object], count: int = CALLS) -> dict[str, Any]:
@@ -161,6 +189,7 @@ def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
         robot.model, robot.model.createData(), PRESS, robot.frame_id("tool0"), pin.LOCAL_WORLD_ALIGNED
     )
     press_target = PRESS + np.linalg.solve(press_jacobian, np.array([0, 0, -PRESS_DEPTH, 0, 0, 0]))
+    labels, sims, befores = [], [], []
     for label, world, start, targets in (
         (f"effort: rigid-body dynamics, {SUBSTEPS} sub-steps ({SUBSTEPS} aba)", None, q0, series["position"]),
         ("  effort in kr5_table, clear of it (contact checks)", table, q0, series["position"]),
@@ -174,7 +203,11 @@ def interface_rows(robot: RobotModel) -> list[dict[str, Any]]:
         def effort_command(k: int, s: SimulatedRobot = sim, d=dynamics, kp=stiffness, kd=damping, q_d=targets) -> None:
             s.set_effort_command(d.gravity(s.q) + kp * (q_d[k] - s.q) - kd * s.velocity)
 
-        row = measure_steps(label, sim, effort_command, DYNAMIC_STEPS, SUBSTEPS)
+        labels.append(label)
+        sims.append(sim)
+        befores.append(effort_command)
+    # the three in turn, step by step: the contact target is their ratio
+    for row, sim in zip(measure_alternated(labels, sims, befores, DYNAMIC_STEPS, SUBSTEPS), sims, strict=True):
         row["contacts"] = 0 if sim.interaction is None else len(sim.interaction.contacts)
         rows.append(row)
     for interface in ("velocity", "position"):
@@ -194,6 +227,8 @@ def substep_rows(robot: RobotModel) -> list[dict[str, Any]]:
     drives.set_velocity_target(qds[0])
     sim = build(robot, drives=False)
     model, data = dynamics.model, dynamics.data
+    press = build(robot, drives=False, world=shipped_world("kr5_table"), initial_positions=PRESS).contact
+    pressing = PRESS + 1e-4 * wave  # within the anchor's reach: the probe ball's pair alone is measured
     return [
         measure_calls(
             "  sub-step part: dynamics.acceleration (losses + aba)",
@@ -206,6 +241,14 @@ def substep_rows(robot: RobotModel) -> list[dict[str, Any]]:
             "    pin.computeGeneralizedGravity alone", lambda k: pin.computeGeneralizedGravity(model, data, qs[k])
         ),
         measure_calls("  sub-step part: _within_limits (clip q, qd)", lambda k: sim._within_limits(qs[k], qds[k])),
+        measure_calls(
+            "  sub-step part: contact.joint_torques pressing (broad phase, 1 contact)",
+            lambda k: press.joint_torques(pressing[k], qds[k]),
+        ),
+        measure_calls(
+            "  step part: contact.evaluate pressing (the Interaction, the sensor's wrench)",
+            lambda k: press.evaluate(pressing[k], qds[k]),
+        ),
         measure_calls(
             "  sub-step part: clip tau + semi-implicit Euler update",
             lambda k: (

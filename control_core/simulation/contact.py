@@ -317,32 +317,32 @@ class ContactModel:
         if not touching and push is None:
             return self._idle
         torques = np.zeros(model.nv)
-        sensed = np.zeros(6)  # what the sensor feels: the sum of [f; m + p x f] about the world origin
+        sensed = [0.0] * 6  # what the sensor feels: the sum of [f; m + p x f] about the world origin
         contacts: list[ContactPoint] = []
         for index, result in touching:
             pair = self._pairs[index]
             jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
             px, py, pz, nx, ny, nz, depth, depth_rate, wrench = self._contact(pair, result, jacobian.dot(qd).tolist())
-            force = np.array(wrench[:3])
-            point, normal = np.array([px, py, pz]), np.array([nx, ny, nz])
+            point, normal, force = np.array([px, py, pz]), np.array([nx, ny, nz]), np.array(wrench[:3])
             contacts.append(ContactPoint(pair[1], pair[2], point, normal, depth, depth_rate, force, pair[6]))
             torques += np.dot(wrench, jacobian)  # J^T F (np.dot: a third of the cost of @ on these sizes)
             if pair[6]:
-                sensed += wrench
+                sensed = [total + part for total, part in zip(sensed, wrench, strict=True)]
         if push is not None:
             force, torque, end_effector = self._push(push, torques)
             if self.push_sensed:
-                sensed[:3] += force
-                sensed[3:] += torque + _cross(end_effector, force)
+                wrench = force.tolist() + (torque + _cross(end_effector, force)).tolist()
+                sensed = [total + part for total, part in zip(sensed, wrench, strict=True)]
         if self.sensor is None:
             sensor_wrench = np.zeros(6)
         else:
             # the SE3 updateFramePlacement returns (reading data.oMf copies the frames' vector); about
             # o_S the moment is m - o_S x f, and [R^T f; R^T m_S] is the rows [f, m_S] times R
             sensor = pin.updateFramePlacement(model, data, self.sensor)
-            force = sensed[:3]
-            moment = sensed[3:] - _cross(sensor.translation, force)
-            sensor_wrench = np.dot(np.array([force, moment]), sensor.rotation).ravel()
+            fx, fy, fz, mx, my, mz = sensed
+            ox, oy, oz = sensor.translation.tolist()
+            moment = [mx - (oy * fz - oz * fy), my - (oz * fx - ox * fz), mz - (ox * fy - oy * fx)]
+            sensor_wrench = np.dot([[fx, fy, fz], moment], sensor.rotation).ravel()
         return Interaction(tuple(contacts), torques, sensor_wrench)
 
     def joint_torques(self, q: np.ndarray, qd: np.ndarray, push: ExternalWrench | None = None) -> np.ndarray | None:
