@@ -349,19 +349,22 @@ class ContactModel:
         """tau_env (n,) at (q, qd) with the push, as `evaluate` gives it, or None when nothing acts:
         coal's signed distance only for the broad phase's `candidates(q)`, no pinocchio call at all
         when there are none and no push. The anchor stays where `evaluate` put it."""
-        pairs = self.candidates(q) if self._pairs else []
+        pairs = self._order if self._anchor is None else self._near(q)[0]  # no pairs: no anchor, no order
         if not pairs and push is None:
             return None
         model, data = self.robot.model, self._data
         pin.computeJointJacobians(model, data, q)
         torques = None
         if pairs:
-            pin.updateGeometryPlacements(model, data, self.geometry_model, self._geometry_data)
-            for index, result in self._touching(pairs):
-                pair = self._pairs[index]
-                jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
-                torque = np.dot(self._contact(pair, result, jacobian.dot(qd).tolist())[-1], jacobian)
-                torques = torque if torques is None else torques + torque
+            geometry_model, geometry_data = self.geometry_model, self._geometry_data
+            pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
+            for index in pairs:  # `_touching`, inline: this runs at every sub-step
+                result = pin.computeDistance(geometry_model, geometry_data, index)
+                if result.min_distance < 0.0:
+                    pair = self._pairs[index]
+                    jacobian = pin.getJointJacobian(model, data, pair[0], _WORLD)
+                    torque = np.dot(self._contact(pair, result, jacobian.dot(qd).tolist())[-1], jacobian)
+                    torques = torque if torques is None else torques + torque
         if push is not None:
             if torques is None:
                 torques = np.zeros(model.nv)
