@@ -1,7 +1,7 @@
-"""The contact model's fast path (one C++ collision pass that stops at the first overlap, the
-Jacobians only when something touches, float arithmetic per contact) against coal's full pair
-loop: every pair tested and measured, the module docstring's formulas in numpy at the joint's
-origin (LOCAL_WORLD_ALIGNED), at many configurations of a press and a slide on kr5_table."""
+"""The contact model (its broad phase anchored by every pair's signed distance, then only the pairs
+it cannot rule out, float arithmetic per contact) against coal's full pair loop: every pair tested
+and measured, the module docstring's formulas in numpy at the joint's origin (LOCAL_WORLD_ALIGNED),
+at many configurations of a press and a slide on kr5_table."""
 
 from __future__ import annotations
 
