@@ -72,8 +72,8 @@ from control_core.world.geometry import WORLD_PREFIX, add_world
 
 #: v_s [m/s]: below about this slip speed the friction fades smoothly to zero.
 DEFAULT_SLIP_VELOCITY = 0.01
-#: [m]: the broad phase takes a pair closer than this at its anchor as touching (coal's GJK/EPA
-#: tolerances are 1e-6 m and below).
+#: [m]: a pair closer than this at the broad phase's anchor is measured at every call until the next
+#: anchor, as one that overlaps there (coal's GJK/EPA tolerances are 1e-6 m and below).
 SCREEN_MARGIN = 1e-4
 
 _WORLD_ALIGNED, _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.WORLD
@@ -291,7 +291,7 @@ class ContactModel:
     def candidates(self, q: np.ndarray) -> list[int]:
         """The pairs (ascending indices) the broad phase cannot rule out at q: those with
         ||q - q_0||_1 >= L*_i (module docstring); every pair before the broad phase has an anchor."""
-        return self._order if self._anchor is None else self._near(q)[0]
+        return list(self._order if self._anchor is None else self._near(q)[0])
 
     def _near(self, q: np.ndarray) -> tuple[list[int], bool]:
         """`candidates(q)` with an anchor, and whether they are only the pairs that overlapped at it."""
