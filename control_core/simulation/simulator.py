@@ -402,7 +402,10 @@ class SimulatedRobot:
         if self.contact is None or (self.push is None and not self.contact.has_pairs):
             return None
         state = self._interaction_state
-        if state is None or not (np.array_equal(state[0], q) and np.array_equal(state[1], qd)):
+        # the state is kept by reference, so the same arrays are the same state (and cost no comparison)
+        if state is None or not (
+            (state[0] is q or np.array_equal(state[0], q)) and (state[1] is qd or np.array_equal(state[1], qd))
+        ):
             self._interaction = self.contact.evaluate(q, qd, self.push)
             self._interaction_state = (q, qd)
         return self._interaction.joint_torques
