@@ -402,7 +402,10 @@ class SimulatedRobot:
         if self.contact is None or (self.push is None and not self.contact.has_pairs):
             return None
         state = self._interaction_state
-        if state is None or not (np.array_equal(state[0], q) and np.array_equal(state[1], qd)):
+        # the state is kept by reference, so the same arrays are the same state (and cost no comparison)
+        if state is None or not (
+            (state[0] is q or np.array_equal(state[0], q)) and (state[1] is qd or np.array_equal(state[1], qd))
+        ):
             self._interaction = self.contact.evaluate(q, qd, self.push)
             self._interaction_state = (q, qd)
         return self._interaction.joint_torques
@@ -471,10 +474,15 @@ class SimulatedRobot:
         h = self.dt / substeps
         q, qd = self.q, self.velocity
         tau = constant_torque
-        for _ in range(substeps):
+        # the first sub-step's state is the one `_sense` evaluated; the others need tau_env alone,
+        # from the pairs the contact model's broad phase (anchored by that evaluation) keeps
+        environment = self._environment_torques(q, qd)
+        contact = None if environment is None else self.contact
+        for substep in range(substeps):
             if torque_of is not None:
                 tau = self._effort_clamp(torque_of(q, qd))
-            environment = self._environment_torques(q, qd)
+            if substep and contact is not None:
+                environment = contact.joint_torques(q, qd, self.push)
             q, qd = dynamics.substep(q, qd, tau if environment is None else tau + environment, h)
             if self.enforce_limits:
                 q, qd = self._within_limits(q, qd)
