@@ -111,11 +111,21 @@ ROLES = {
     MONITOR: "monitor",
 }
 
-PROCESSES = {
-    "robot_sim": ros_args(mode="realtime", **{**EXAMPLE.sim, "dt": DT}),
-    "kinematic_controller": ros_args(**EXAMPLE.controller, command_period=DT),
-    EXAMPLE.publisher: ros_args(**EXAMPLE.publisher_parameters),
-}
+
+def processes(thread_priority: int = 0, pinned: bool = False) -> dict[str, list[str]]:
+    """Our three processes' command lines; robot_sim and the controller with the real-time options
+    `thread_priority` (SCHED_FIFO when > 0) and, if pinned, `cpu_affinity` (the sim on CPU 0, the
+    controller on CPU 1)."""
+    options = [{"thread_priority": thread_priority} for _ in range(2)]
+    if pinned:
+        for cpu, option in enumerate(options):
+            option["cpu_affinity"] = f"[{cpu}]"
+    return {
+        "robot_sim": ros_args(mode="realtime", **{**EXAMPLE.sim, "dt": DT}, **options[0]),
+        "kinematic_controller": ros_args(**EXAMPLE.controller, command_period=DT, **options[1]),
+        EXAMPLE.publisher: ros_args(**EXAMPLE.publisher_parameters),
+    }
+
 
 PERIOD_COLUMNS = [
     ("label", "what"),
@@ -693,15 +703,19 @@ def _labelled(rows: list[dict[str, Any]], which: str) -> list[dict[str, Any]]:
     return [row if row["label"].startswith(" ") else {**row, "label": f"{which}: {row['label']}"} for row in rows]
 
 
-def run(duration: float = DURATION) -> dict[str, Any]:
-    """The floor, then ours, each with the machine to itself; ours beside the floor."""
+def run(duration: float = DURATION, thread_priority: int = 0, pinned: bool = False) -> dict[str, Any]:
+    """The floor, then ours (with the real-time options given), each with the machine to itself;
+    ours beside the floor."""
     floor, floor_run = measure(
         duration, [partial(ScriptProcess, role, LOG_DIRECTORY) for role in ("sim", "controller")], False, floor_answers
     )
     robot = RobotModel.shipped(EXAMPLE.sim["robot"])
     ours, process_run = measure(
         duration,
-        [partial(Process, name, arguments, LOG_DIRECTORY) for name, arguments in PROCESSES.items()],
+        [
+            partial(Process, name, arguments, LOG_DIRECTORY)
+            for name, arguments in processes(thread_priority, pinned).items()
+        ],
         True,
         partial(expected_commands, robot=robot),
     )
@@ -742,7 +756,7 @@ def run(duration: float = DURATION) -> dict[str, Any]:
     return {
         "name": "realtime_loop_1khz",
         "title": f"realtime loop 1 kHz: Example 1 through 3 processes + monitor, against a bare rclpy floor, "
-        f"{duration:g} s each",
+        f"{duration:g} s each; ours with thread_priority {thread_priority}, {'pinned' if pinned else 'not pinned'}",
         "columns": PERIOD_COLUMNS,
         "rows": rows,
         "tables": [
@@ -783,8 +797,17 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m benchmarks.realtime_loop_1khz", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--duration", type=float, default=DURATION, help="seconds recorded (default %(default)s)")
+    parser.add_argument(
+        "--thread-priority",
+        type=int,
+        default=0,
+        help="robot_sim's and the controller's thread_priority (1-99: SCHED_FIFO; default 0, normal)",
+    )
+    parser.add_argument(
+        "--pinned", action="store_true", help="cpu_affinity: robot_sim on CPU 0, the controller on CPU 1"
+    )
     arguments = parser.parse_args(argv)
-    print(render(run(arguments.duration)))
+    print(render(run(arguments.duration, arguments.thread_priority, arguments.pinned)))
     return 0
 
 
