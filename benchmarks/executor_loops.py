@@ -53,6 +53,7 @@ from ros_adapters.codecs import (
     Stamp,
     decode_float64_multi_array,
 )
+from ros_adapters.wait_set_executor import WaitSetExecutor
 
 JOINTS = [f"joint_{index}" for index in range(1, 7)]
 DT_NS = 10_000_000
@@ -63,13 +64,15 @@ SPIN_TIMEOUT = 0.05
 RESEND_AFTER = 0.2  # s without a command during start-up: the first state was lost to discovery
 STARTUP_TIMEOUT = 30.0
 RUN_TIMEOUT = 60.0
-LOOPS = ("events", "waitset", "single")
+LOOPS = ("events", "waitset", "wait_set_executor", "single")
 MESSAGES = ("objects", "codecs")
 CASES = [
     ("events", "objects"),
     ("events", "codecs"),
     ("waitset", "objects"),
     ("waitset", "codecs"),
+    ("wait_set_executor", "objects"),
+    ("wait_set_executor", "codecs"),
     ("single", "objects"),
 ]
 
@@ -187,7 +190,8 @@ def make_loop(kind: str, context: rclpy.Context, nodes: list[Node]) -> Any:
     """A loop with `spin_once(timeout_sec)` over these nodes."""
     if kind == "waitset":
         return WaitSetLoop(context, nodes)
-    executor = EventsExecutor(context=context) if kind == "events" else SingleThreadedExecutor(context=context)
+    executors = {"events": EventsExecutor, "wait_set_executor": WaitSetExecutor, "single": SingleThreadedExecutor}
+    executor = executors[kind](context=context)
     for node in nodes:
         executor.add_node(node)
     return executor

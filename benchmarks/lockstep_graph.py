@@ -1,6 +1,6 @@
 """Example 2 through the in-process node graph in lockstep, against the transport floor.
 
-One process, one rclpy Context and one EventsExecutor spun from the main thread. Graphs:
+One process, one rclpy Context and one executor spun from the main thread. Graphs:
 - full: robot_sim (lockstep, limits off) + kinematic_controller + circle_publisher, the
   parameters of EXAMPLES['example2_linear'] (controller and publisher on sim time), one
   reference sample per message (points_per_message 1, the default);
@@ -18,7 +18,9 @@ and start-up), freezes the start-up objects out of the collector (as run_node do
 then times STEPS steps (1200 = 12 s of sim time at dt = 0.01 s). Two ways to spin:
 - spin_once: `while steps < goal: executor.spin_once(timeout_sec=0.05)`;
 - future: `executor.spin_until_future_complete(future, timeout_sec=...)`, the future
-  completed from the sim's command callback when the step count is reached.
+  completed from the sim's command callback when the step count is reached;
+- wait_set: the spin_once loop on ros_adapters.wait_set_executor.WaitSetExecutor instead of
+  the EventsExecutor.
 
 Where the time goes, reported apart from the timing runs:
 - `message_costs()`: build, serialize, deserialize and parse of each message of a step,
@@ -59,6 +61,7 @@ from graph_tools.examples import EXAMPLES, Example
 from kinematic_controller.node import KinematicControllerNode
 from robot_sim.node import RobotSimNode
 from ros_adapters.messages import pose_stamped
+from ros_adapters.wait_set_executor import WaitSetExecutor
 from task_publishers.circle import CirclePublisherNode
 
 EXAMPLE = EXAMPLES["example2_linear"]
@@ -69,7 +72,7 @@ STARTUP_TIMEOUT = 30.0
 RUN_TIMEOUT = 60.0
 SPIN_ONCE_TIMEOUT = 0.05
 TARGET_RTF = 50.0
-LOOPS = ("spin_once", "future")
+LOOPS = ("spin_once", "future", "wait_set")
 #: The full graph's kinds and their circle_publisher points_per_message.
 FULL = {"full": 1, "full10": 10, "full20": 20}
 
@@ -167,9 +170,10 @@ def circle_start_target(example: Example) -> PoseStamped:
 class LockstepGraph:
     """One graph in a fresh Context with its own EventsExecutor. Use as a context manager."""
 
-    def __init__(self, kind: str, example: Example = EXAMPLE) -> None:
+    def __init__(self, kind: str, example: Example = EXAMPLE, executor: type = EventsExecutor) -> None:
         self.kind = kind
         self.example = example
+        self.executor_type = executor
         self.context = rclpy.Context()
         self.nodes: list[Node] = []
 
@@ -182,7 +186,7 @@ class LockstepGraph:
     def __enter__(self) -> LockstepGraph:
         self.started = time.monotonic()
         rclpy.init(context=self.context, args=["--ros-args", "--log-level", "error"])
-        self.executor = EventsExecutor(context=self.context)
+        self.executor = self.executor_type(context=self.context)
         try:
             self._build()
         except BaseException:
@@ -228,7 +232,7 @@ class LockstepGraph:
         done = self.sim.arm(steps)
         goal = self.sim.goal
         start = time.perf_counter()
-        if loop == "spin_once":
+        if loop in ("spin_once", "wait_set"):
             executor, sim = self.executor, self.sim.sim
             while sim.steps < goal:
                 executor.spin_once(timeout_sec=SPIN_ONCE_TIMEOUT)
@@ -245,7 +249,7 @@ class LockstepGraph:
 
 
 def one_run(kind: str, loop: str) -> dict[str, Any]:
-    with LockstepGraph(kind) as graph:
+    with LockstepGraph(kind, executor=WaitSetExecutor if loop == "wait_set" else EventsExecutor) as graph:
         startup = graph.start()
         gc.collect()
         gc.freeze()
@@ -624,7 +628,7 @@ def run(details: bool = True) -> dict[str, Any]:
     )
     section: dict[str, Any] = {
         "name": "lockstep_graph",
-        "title": "lockstep graph: Example 2, 1200 steps, one process, one EventsExecutor",
+        "title": "lockstep graph: Example 2, 1200 steps, one process, one executor (WaitSetExecutor in [wait_set])",
         "columns": COLUMNS,
         "rows": rows,
         "targets": targets,
