@@ -280,14 +280,21 @@ class WaitSetExecutor(Executor):
                     self._call(guard.callback)
         if plan.timers:
             for pointer in wait_set.get_ready_entities("timer"):
-                handle = plan.timers[pointer].handle
+                timer = plan.timers.get(pointer)
+                if timer is None:
+                    continue
+                handle = timer.handle
                 if handle.is_timer_ready():  # rcl reports a cancelled timer ready once more
                     handle.call_timer()
-                    self._call(plan.timers[pointer].callback)
+                    self._call(timer.callback)
                     if self._entities_changed:
                         return
+        # Pointers not in the plan's tables belong to a Waitable's own entities (an action
+        # server's services, an action client's subscriptions): it reads them in is_ready.
         for pointer in wait_set.get_ready_entities("subscription"):
-            subscription = plan.subscriptions[pointer]
+            subscription = plan.subscriptions.get(pointer)
+            if subscription is None:
+                continue
             plan.last_taken[pointer] = now
             if pointer in plan.quiet:
                 plan.heard(pointer, now)
@@ -301,7 +308,8 @@ class WaitSetExecutor(Executor):
                     return
         if plan.clients:
             for pointer in wait_set.get_ready_entities("client"):
-                self._answer_client(plan.clients[pointer])
+                if pointer in plan.clients:
+                    self._answer_client(plan.clients[pointer])
         for waitable in plan.hot_waitables:
             if waitable.is_ready(wait_set):
                 self._execute_waitable(waitable)
@@ -309,6 +317,8 @@ class WaitSetExecutor(Executor):
                     return
         if tier >= WITH_SERVICES and plan.services:
             for pointer in wait_set.get_ready_entities("service"):
+                if pointer not in plan.services:
+                    continue
                 self._serve(plan.services[pointer])
                 if self._entities_changed:
                     return
