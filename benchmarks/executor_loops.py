@@ -9,6 +9,8 @@ next joint_states (no physics: the loop and the messages only). Per case:
   filled and waited on per turn, then `take_message` and the callback called directly, the
   way SingleThreadedExecutor builds its wait set (rclpy/executors.py
   `_wait_for_ready_callbacks`) without its generators, tasks and handle bookkeeping;
+  `wait_set_executor`: ros_adapters.wait_set_executor.WaitSetExecutor, the same wait-set
+  loop grown into a full Executor (timers, services, QoS events, tasks);
   `single`: SingleThreadedExecutor, for reference;
 - messages `objects`: rclpy message classes (the sim refills one JointState and publishes it,
   the responder reads `position` and publishes a new Float64MultiArray, as today);
@@ -330,7 +332,8 @@ def run() -> dict[str, Any]:
         "rows": rows,
         "notes": [
             "cycle = joint_states out, velocity_commands back (no physics); events: EventsExecutor.spin_once; "
-            "waitset: one _rclpy.WaitSet on the hot subscriptions, take_message, callback; single: "
+            "waitset: one _rclpy.WaitSet on the hot subscriptions, take_message, callback; wait_set_executor: "
+            "WaitSetExecutor (a full Executor on that loop); single: "
             "SingleThreadedExecutor; objects: rclpy messages; codecs: raw subscriptions + ros_adapters.codecs.",
             "2 processes: the responder in a child process with the same loop and messages; CPU is this "
             "process's (the sim side) only. gc on, start-up objects frozen.",

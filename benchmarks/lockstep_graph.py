@@ -72,7 +72,9 @@ STARTUP_TIMEOUT = 30.0
 RUN_TIMEOUT = 60.0
 SPIN_ONCE_TIMEOUT = 0.05
 TARGET_RTF = 50.0
-LOOPS = ("spin_once", "future", "wait_set")
+LOOPS = ("spin_once", "future")
+#: The graphs also timed on the WaitSetExecutor (loop "wait_set"), beside spin_once.
+WAIT_SET_KINDS = ("full", "floor")
 #: The full graph's kinds and their circle_publisher points_per_message.
 FULL = {"full": 1, "full10": 10, "full20": 20}
 
@@ -586,6 +588,7 @@ def profile(steps: int = STEPS) -> dict[str, Any]:
 
 def run(details: bool = True) -> dict[str, Any]:
     cases = [(kind, loop) for kind in (*FULL, "controller", "floor") for loop in LOOPS]
+    cases += [(kind, "wait_set") for kind in WAIT_SET_KINDS]
     runs: dict[tuple[str, str], list[dict[str, Any]]] = {case: [] for case in cases}
     for _ in range(REPETITIONS):  # interleaved, so a slow spell of the machine hits every case alike
         for case in cases:
@@ -619,6 +622,13 @@ def run(details: bool = True) -> dict[str, Any]:
                     f"[{loop}] points_per_message {points}: {batched:.0f} us/step, the reference stream "
                     f"{batched - controller:.0f} us (1 point: {full - controller:.0f} us)"
                 )
+    for kind in WAIT_SET_KINDS:
+        events, wait_set = by[kind, "spin_once"], by[kind, "wait_set"]
+        notes.append(
+            f"[wait_set] {kind}: WaitSetExecutor {wait_set['cpu_us_per_step']:.0f} CPU us/step against "
+            f"EventsExecutor {events['cpu_us_per_step']:.0f} ({wait_set['us_per_step']:.0f} / "
+            f"{events['us_per_step']:.0f} wall us/step)"
+        )
     notes.append(
         f"Example 2 ({EXAMPLE.name}), {STEPS} timed steps after {WARMUP_STEPS} start-up steps, "
         f"median of {REPETITIONS} fresh graphs (cases interleaved); RTF = {STEPS} x dt / wall (median); "

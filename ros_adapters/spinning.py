@@ -1,4 +1,4 @@
-"""The main loop every executable shares: one WaitSetExecutor spinning a set of nodes until
+"""The main loop every executable shares: one EventsExecutor spinning a set of nodes until
 shutdown (SIGINT, SIGTERM) or until every node has finished, then clean-up.
 
 run_node spins one node with it, node_container (graph_tools/container.py) several.
@@ -13,27 +13,27 @@ from collections.abc import Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-
-from ros_adapters.wait_set_executor import WaitSetExecutor
 
 
 def spin_nodes(nodes: Sequence[Node]) -> int:
-    """Spin `nodes` on one WaitSetExecutor in the default context; destroy them and shut rclpy down.
+    """Spin `nodes` on one EventsExecutor in the default context; destroy them and shut rclpy down.
 
     A node that ends by itself sets `finished`; the loop ends when all have (their last
     messages get half a second to reach reliable subscribers). A node whose work can break
     for good names the exceptions in `fatal_errors`: one of them ends the loop with the
     error printed in one line and returns 2. Otherwise returns 0.
     """
-    executor = WaitSetExecutor()
+    executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
     gc.freeze()  # the start-up objects are long-lived; keep the collector off them
     fatal_errors = tuple(error for node in nodes for error in getattr(node, "fatal_errors", ()))
     code = 0
     try:
-        # A finite timeout: `finished` is checked between turns.
+        # EventsExecutor.spin() with no timeout never wakes in this rclpy (7.1.6), not even
+        # for timers or SIGINT; spin_once with a finite timeout does.
         while rclpy.ok() and not all(getattr(node, "finished", False) for node in nodes):
             executor.spin_once(timeout_sec=0.1)
         linger = time.monotonic() + 0.5

@@ -2,20 +2,25 @@
 
 rclpy's SingleThreadedExecutor rebuilds its entity lists and a new wait set on every turn and
 runs each callback as a Task through a generator; EventsExecutor (C++) takes one event at a
-time. This executor keeps, per set of entities, the handles to wait on and two wait sets:
-- hot: subscriptions (raw and message, rclpy's own /clock subscription of use_sim_time
-  included), timers (wall and ROS time: rcl wakes a wait on a sim-time jump through the
-  timer's guard condition), clients, the nodes' guard conditions, the executor's guard
-  (entity changes, tasks) and the signal guard condition (SIGINT, SIGTERM), and Waitables
-  other than QoS event handlers (an action server);
-- with services: the hot ones plus the services (the parameter services and the type
-  description service, 7 per node), waited on when SERVICE_PERIOD has passed since a turn
-  last did;
+time. This executor keeps, per set of entities (a "plan", rebuilt when a node adds or
+destroys one), the handles to wait on and three wait sets, because refilling a wait set
+costs ~0.6 us per entity per turn here and a node has ~40 entities, most of them cold:
+- hot: the subscriptions that took a message within EVENT_PERIOD (raw and message, rclpy's
+  own /clock subscription of use_sim_time included), the ROS-time timers (rcl wakes a wait on
+  a sim-time jump through the timer's guard condition) and the wall-clock timers of period
+  < SLOW_TIMER_PERIOD, clients, the nodes' guard conditions, the executor's guard (entity
+  changes, tasks, context shutdown) and the signal guard condition (SIGINT, SIGTERM), and
+  Waitables other than QoS event handlers (an action server);
+- with services: every subscription and timer, plus the services (the parameter services
+  and the type description service, 7 per node), waited on when SERVICE_PERIOD has passed
+  since a turn last did;
 - with events: all of the above plus the QoS event handlers (2-4 per publisher and
   subscription, each a Python Waitable: rclpy's default callbacks only log an incompatible
-  QoS or type), waited on when EVENT_PERIOD has passed.
-So a busy loop refills only its hot entities on most turns, and a loop that waits longer
-than these periods (an idle node) waits on everything: a service request wakes it at once.
+  QoS or type), waited on when EVENT_PERIOD has passed; such a turn also re-sorts the hot set.
+A hot turn waits no longer than until the next turn with services is due, so in a busy loop
+a service request, a slow timer or the first message on a quiet subscription waits at most
+SERVICE_PERIOD; a loop that is idle for longer spends its waits in the fuller sets, where any
+of them wakes it at once.
 
 A turn: run the pending tasks (Futures' done callbacks, coroutines, an action server's
 goals), refill the wait set (rcl_wait empties the entries that are not ready, so a wait set
@@ -28,6 +33,13 @@ bookkeeping: every callback runs to its end in the spinning thread before the ne
 Entities are held "in use" (rclpy's Destroyable counting) while they are in the plan, so one
 destroyed by a callback (a node turning use_sim_time off destroys its /clock subscription)
 stays valid until the plan is rebuilt, which its node's wake() asks for at once.
+
+Not the nodes' loop (ros_adapters/spinning.py keeps EventsExecutor): measured alternated
+against it (benchmarks executor_loops and lockstep_graph, and the three lockstep processes),
+it saved 5 % of CPU per step at the median, inside the run-to-run spread of this shared
+machine, for the cost of a service request or a quiet subscription's first message waiting
+up to SERVICE_PERIOD in a busy loop. It stays as the benchmarks' wait-set case, complete
+enough to be swapped in by spin_nodes.
 """
 
 from __future__ import annotations
@@ -67,7 +79,7 @@ HOT, WITH_SERVICES, WITH_EVENTS = 0, 1, 2  # the wait sets of a plan, by what th
 
 
 class _Plan:
-    """The entities of the executor's nodes, held in use, and the two wait sets to wait on them."""
+    """The entities of the executor's nodes, held in use, and the three wait sets to wait on them."""
 
     def __init__(self, nodes: list[Node], guards: list[GuardCondition], context: Context) -> None:
         self.stack = ExitStack()

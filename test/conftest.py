@@ -34,7 +34,7 @@ from graph import Graph  # noqa: E402
 
 @pytest.fixture
 def graph():
-    """An rclpy Context with one WaitSetExecutor; nodes added to it are spun by `graph.spin_until`."""
+    """An rclpy Context with one EventsExecutor; nodes added to it are spun by `graph.spin_until`."""
     with Graph() as running:
         yield running
 

@@ -1,4 +1,4 @@
-"""In-process graphs: one rclpy Context, the nodes' executor (WaitSetExecutor), nodes added to it, bounded waits."""
+"""In-process graphs: one rclpy Context, one executor, nodes added to it, bounded waits."""
 
 from __future__ import annotations
 
@@ -7,10 +7,9 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-
-from ros_adapters.wait_set_executor import WaitSetExecutor
 
 
 def parameters(**values: Any) -> list[Parameter]:
@@ -27,7 +26,7 @@ class Graph:
 
     def __enter__(self) -> Graph:
         rclpy.init(context=self.context)
-        self.executor = WaitSetExecutor(context=self.context)  # the executor run_node spins
+        self.executor = EventsExecutor(context=self.context)
         return self
 
     def __exit__(self, *exc: object) -> None:

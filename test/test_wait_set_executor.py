@@ -1,4 +1,5 @@
-"""WaitSetExecutor (ros_adapters/wait_set_executor.py) against what rclpy's executors do.
+"""WaitSetExecutor (ros_adapters/wait_set_executor.py, the benchmarks' wait-set executor)
+against what rclpy's executors do.
 
 Each case checks one duty against an independent witness: a sim-time timer fires at the
 /clock stamps a test publishes, a parameter set through the node's own services (a
