@@ -225,8 +225,12 @@ class WaitSetExecutor(Executor):
         return added
 
     def remove_node(self, node: Node) -> None:
+        """Stop spinning `node` and let go of its entities now: the caller may destroy it next."""
         super().remove_node(node)
         self._entities_changed = True
+        if self._plan is not None:
+            self._plan.release()
+            self._plan = None
 
     def _current_plan(self) -> _Plan:
         if self._entities_changed or self._plan is None:
@@ -290,6 +294,8 @@ class WaitSetExecutor(Executor):
                 guard = plan.node_guards.get(pointer)
                 if guard is not None and guard.callback is not None:
                     self._call(guard.callback)
+                    if self._entities_changed:
+                        return
         if plan.timers:
             for pointer in wait_set.get_ready_entities("timer"):
                 timer = plan.timers.get(pointer)

@@ -167,3 +167,25 @@ def test_callback_exception_leaves_spin_once_and_futures_complete(context):
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def test_a_removed_node_can_be_destroyed_while_the_executor_spins_on(context):
+    executor = WaitSetExecutor(context=context)
+    leaving = rclpy.create_node("leaving", context=context)
+    staying = rclpy.create_node("staying", context=context)
+    heard: list[str] = []
+    leaving.create_subscription(String, "topic", lambda message: None, 10)
+    staying.create_subscription(String, "topic", lambda message: heard.append(message.data), 10)
+    publisher = staying.create_publisher(String, "topic", 10)
+    executor.add_node(leaving)
+    executor.add_node(staying)
+    try:
+        spin_until(executor, lambda: publisher.get_subscription_count() == 2)
+        executor.spin_once(timeout_sec=0.05)  # a plan holding both nodes' entities
+        executor.remove_node(leaving)
+        leaving.destroy_node()  # finalized now: the executor let go of its entities
+        publisher.publish(String(data="after"))
+        spin_until(executor, lambda: heard == ["after"])
+    finally:
+        executor.shutdown()
+        staying.destroy_node()
