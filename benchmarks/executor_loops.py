@@ -9,6 +9,8 @@ next joint_states (no physics: the loop and the messages only). Per case:
   filled and waited on per turn, then `take_message` and the callback called directly, the
   way SingleThreadedExecutor builds its wait set (rclpy/executors.py
   `_wait_for_ready_callbacks`) without its generators, tasks and handle bookkeeping;
+  `wait_set_executor`: ros_adapters.wait_set_executor.WaitSetExecutor, the same wait-set
+  loop grown into a full Executor (timers, services, QoS events, tasks);
   `single`: SingleThreadedExecutor, for reference;
 - messages `objects`: rclpy message classes (the sim refills one JointState and publishes it,
   the responder reads `position` and publishes a new Float64MultiArray, as today);
@@ -53,6 +55,7 @@ from ros_adapters.codecs import (
     Stamp,
     decode_float64_multi_array,
 )
+from ros_adapters.wait_set_executor import WaitSetExecutor
 
 JOINTS = [f"joint_{index}" for index in range(1, 7)]
 DT_NS = 10_000_000
@@ -63,13 +66,15 @@ SPIN_TIMEOUT = 0.05
 RESEND_AFTER = 0.2  # s without a command during start-up: the first state was lost to discovery
 STARTUP_TIMEOUT = 30.0
 RUN_TIMEOUT = 60.0
-LOOPS = ("events", "waitset", "single")
+LOOPS = ("events", "waitset", "wait_set_executor", "single")
 MESSAGES = ("objects", "codecs")
 CASES = [
     ("events", "objects"),
     ("events", "codecs"),
     ("waitset", "objects"),
     ("waitset", "codecs"),
+    ("wait_set_executor", "objects"),
+    ("wait_set_executor", "codecs"),
     ("single", "objects"),
 ]
 
@@ -187,7 +192,8 @@ def make_loop(kind: str, context: rclpy.Context, nodes: list[Node]) -> Any:
     """A loop with `spin_once(timeout_sec)` over these nodes."""
     if kind == "waitset":
         return WaitSetLoop(context, nodes)
-    executor = EventsExecutor(context=context) if kind == "events" else SingleThreadedExecutor(context=context)
+    executors = {"events": EventsExecutor, "wait_set_executor": WaitSetExecutor, "single": SingleThreadedExecutor}
+    executor = executors[kind](context=context)
     for node in nodes:
         executor.add_node(node)
     return executor
@@ -326,7 +332,8 @@ def run() -> dict[str, Any]:
         "rows": rows,
         "notes": [
             "cycle = joint_states out, velocity_commands back (no physics); events: EventsExecutor.spin_once; "
-            "waitset: one _rclpy.WaitSet on the hot subscriptions, take_message, callback; single: "
+            "waitset: one _rclpy.WaitSet on the hot subscriptions, take_message, callback; wait_set_executor: "
+            "WaitSetExecutor (a full Executor on that loop); single: "
             "SingleThreadedExecutor; objects: rclpy messages; codecs: raw subscriptions + ros_adapters.codecs.",
             "2 processes: the responder in a child process with the same loop and messages; CPU is this "
             "process's (the sim side) only. gc on, start-up objects frozen.",
