@@ -33,11 +33,18 @@ def damped_pinv_solve(matrix: np.ndarray, b: np.ndarray, damping: float = DEFAUL
         damping: eps > 0.
     """
     rows, columns = matrix.shape
+    transpose = matrix.T
     # J J^T + eps I (or J^T J + eps I) is symmetric positive definite: Eigen's Cholesky
     # solves it in half the time of numpy's general LU, most of which is call overhead.
+    # ndarray.dot and an in-place sum: on these sizes matmul's dispatch and a temporary
+    # cost more than the products.
     if rows <= columns:
-        return matrix.T @ eigenpy.LLT(matrix @ matrix.T + _damping_matrix(rows, damping)).solve(b)
-    return eigenpy.LLT(matrix.T @ matrix + _damping_matrix(columns, damping)).solve(matrix.T @ b)
+        normal = matrix.dot(transpose)
+        normal += _damping_matrix(rows, damping)
+        return transpose.dot(eigenpy.LLT(normal).solve(b))
+    normal = transpose.dot(matrix)
+    normal += _damping_matrix(columns, damping)
+    return eigenpy.LLT(normal).solve(transpose.dot(b))
 
 
 @functools.lru_cache(maxsize=64)

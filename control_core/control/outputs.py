@@ -30,7 +30,8 @@ from control_core.control.joint_control import ComputedTorqueControl
 def limit_velocity(u: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, float]:
     """(s u, s) with the largest s <= 1 that keeps every |s u_i| <= limit_i."""
     ratios = np.abs(u) / limits
-    largest = float(np.max(ratios)) if ratios.size else 0.0
+    # the method, not np.max: its dispatch costs more than the reduction of n numbers
+    largest = float(ratios.max()) if ratios.size else 0.0
     if largest <= 1.0:
         return u, 1.0
     scale = 1.0 / largest

@@ -133,22 +133,31 @@ class Kinematics:
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
+        self._model = robot.model
         self._data = robot.model.createData()
         self._jacobians: dict[int, np.ndarray] = {}
+        # oMf[i] is a reference into data, which each update overwrites in place: the
+        # references are looked up once (a boost.python lookup costs a microsecond a call).
+        self._frame_placements = self._data.oMf
+        self._placements: dict[int, pin.SE3] = {}
         self.q = np.array(robot.initial_positions, dtype=float)
         self.update(self.q)
 
     def update(self, q: np.ndarray) -> None:
         """Compute the kinematics at q (n,)."""
-        model, data = self.robot.model, self._data
+        model, data = self._model, self._data
         self.q = np.array(q, dtype=float)
         pin.computeJointJacobians(model, data, self.q)  # also runs forward kinematics
         pin.updateFramePlacements(model, data)
         self._jacobians.clear()
 
     def placement(self, frame_id: int) -> pin.SE3:
-        """The frame's pose as pinocchio's SE3 (rotation, translation), read without copying."""
-        return self._data.oMf[frame_id]
+        """The frame's pose as pinocchio's SE3 (rotation, translation), read without copying:
+        it holds the values of the latest update."""
+        placement = self._placements.get(frame_id)
+        if placement is None:
+            placement = self._placements[frame_id] = self._frame_placements[frame_id]
+        return placement
 
     def pose(self, frame_id: int) -> FramePose:
         """The frame's pose H = [R s; 0 1] in world coordinates."""
@@ -159,8 +168,6 @@ class Kinematics:
         """The geometric Jacobian (6, n), rows [J_v; J_omega], world-aligned, at the frame origin."""
         jacobian = self._jacobians.get(frame_id)
         if jacobian is None:
-            jacobian = pin.getFrameJacobian(
-                self.robot.model, self._data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )
+            jacobian = pin.getFrameJacobian(self._model, self._data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             self._jacobians[frame_id] = jacobian
         return jacobian

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from control_core.model.robot_model import Kinematics, RobotModel
 from control_core.references.pose_reference import PoseReference
 from control_core.tasks.task import Task, TaskEvaluation
@@ -35,9 +37,11 @@ class MidpointTask(Task):
         self.frame_a_id, self.frame_b_id = robot.frame_id(frame_a), robot.frame_id(frame_b)
 
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
-        s_a = kinematics.placement(self.frame_a_id).translation
-        s_b = kinematics.placement(self.frame_b_id).translation
-        value = 0.5 * (s_a + s_b) - reference.position
+        # three-vectors in plain floats: numpy's per-call cost dwarfs the arithmetic here
+        s_a = kinematics.placement(self.frame_a_id).translation.tolist()
+        s_b = kinematics.placement(self.frame_b_id).translation.tolist()
+        s_d = reference.position.tolist()
+        value = np.array([0.5 * (a + b) - d for a, b, d in zip(s_a, s_b, s_d, strict=True)])
         jacobian = 0.5 * (kinematics.jacobian(self.frame_a_id)[:3] + kinematics.jacobian(self.frame_b_id)[:3])
         return TaskEvaluation(value, jacobian, -reference.linear_velocity)
 

@@ -43,6 +43,7 @@ class RelativePositionTask(Task):
         self.frame_a_id, self.frame_b_id = robot.frame_id(frame_a), robot.frame_id(frame_b)
         self.offset = offset
         self.offset.setflags(write=False)
+        self._offset = offset.tolist()
         self._feedforward = np.zeros(3)
 
     @classmethod
@@ -57,7 +58,10 @@ class RelativePositionTask(Task):
         return cls(robot, frame_a, frame_b, offset)
 
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
-        value = relative_position(kinematics, self.frame_a_id, self.frame_b_id) - self.offset
+        # three-vectors in plain floats: numpy's per-call cost dwarfs the arithmetic here
+        s_a = kinematics.placement(self.frame_a_id).translation.tolist()
+        s_b = kinematics.placement(self.frame_b_id).translation.tolist()
+        value = np.array([a - b - offset for a, b, offset in zip(s_a, s_b, self._offset, strict=True)])
         jacobian = kinematics.jacobian(self.frame_a_id)[:3] - kinematics.jacobian(self.frame_b_id)[:3]
         return TaskEvaluation(value, jacobian, self._feedforward.copy())
 

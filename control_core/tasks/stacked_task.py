@@ -53,15 +53,13 @@ class StackedTask(Task):
 
     def evaluate(self, kinematics: Kinematics, reference: PoseReference) -> TaskEvaluation:
         evaluations = [task.evaluate(kinematics, reference) for task in self.tasks]
+        values, jacobians, feedforwards, motions = zip(*evaluations, strict=True)
         motion = None
-        if any(evaluation.motion_jacobian is not None for evaluation in evaluations):
-            motion = np.vstack([evaluation.singularity_jacobian for evaluation in evaluations])
-        return TaskEvaluation(
-            np.concatenate([evaluation.value for evaluation in evaluations]),
-            np.vstack([evaluation.jacobian for evaluation in evaluations]),
-            np.concatenate([evaluation.feedforward for evaluation in evaluations]),
-            motion,
-        )
+        if any(jacobian is not None for jacobian in motions):
+            motion = np.concatenate([evaluation.singularity_jacobian for evaluation in evaluations])
+        # concatenate along rows rather than vstack: the same result without vstack's per-call
+        # wrapping, which costs more than the copy on these sizes
+        return TaskEvaluation(np.concatenate(values), np.concatenate(jacobians), np.concatenate(feedforwards), motion)
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{name}={task!r}" for name, task in zip(self.names, self.tasks, strict=True))
