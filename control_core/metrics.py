@@ -4,10 +4,13 @@
   (the controller's default convergence_tolerance, `TOLERANCE` = 1e-3 m or rad);
 - `jerk_rms`: the RMS of the third divided difference of q(t) [rad/s^3];
 - `peak_magnitude`, `peak_difference_speed`: max |x| of samples, and max |dq/dt| from the
-  differences of q over the stamps [rad/s].
+  differences of q over the stamps [rad/s];
+- `largest_magnitude`: max |x_i| of one small vector, for the control cycle.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -42,6 +45,16 @@ def jerk_rms(stamps: np.ndarray, positions: np.ndarray) -> float | None:
 def peak_magnitude(values: np.ndarray) -> float:
     """max |x| over every sample and component, NaN (a shorter message's gap) left out."""
     return float(np.nanmax(np.abs(values)))
+
+
+def largest_magnitude(vector: np.ndarray) -> float:
+    """max_i |x_i| of one vector (0 when empty), nan when any x_i is nan, as np.max(np.abs(x)).
+
+    In Python floats: on the few numbers of a control cycle, np.max's reduction costs more
+    than the cycle's arithmetic on them. max() may pass over a nan; their sum carries it.
+    """
+    magnitudes = list(map(abs, vector.tolist()))
+    return math.nan if math.isnan(sum(magnitudes)) else max(magnitudes, default=0.0)
 
 
 def peak_difference_speed(stamps: np.ndarray, positions: np.ndarray) -> float:

@@ -53,6 +53,7 @@ from control_core.control.failure_detection import RecoveringLaw
 from control_core.control.force_control import ForceSample, Impedance, ReferenceShaping
 from control_core.control.force_step import ForceControlledStep, FrameWrench, build_force_part
 from control_core.control.supervision import Supervisor
+from control_core.metrics import largest_magnitude
 from control_core.model.manipulability import frame_manipulability
 from control_core.model.robot_model import Kinematics
 from control_core.references.pose_reference import PoseReference
@@ -363,7 +364,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
     def _log_transitions(self, previous: CycleResult | None, result: CycleResult, stamp: int) -> None:
         """Info once per change of phase, failure detection state and supervisor verdict; debug per cycle."""
         logger = self.get_logger()
-        largest = float(np.max(np.abs(result.task_value)))
+        largest = largest_magnitude(result.task_value)
         phase = "converged" if largest < self.parameter_values["convergence_tolerance"] else "tracking"
         if phase != self.phase:
             logger.info(f"{self.phase} -> {phase} at t = {seconds(stamp):.3f} s (max |r_i| = {largest:.3g})")

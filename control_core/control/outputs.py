@@ -25,13 +25,12 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from control_core.control.joint_control import ComputedTorqueControl
+from control_core.metrics import largest_magnitude
 
 
 def limit_velocity(u: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, float]:
     """(s u, s) with the largest s <= 1 that keeps every |s u_i| <= limit_i."""
-    ratios = np.abs(u) / limits
-    # the method, not np.max: its dispatch costs more than the reduction of n numbers
-    largest = float(ratios.max()) if ratios.size else 0.0
+    largest = largest_magnitude(u / limits)  # |u_i| / limit_i for limits > 0; a zero limit gives inf (nan at u_i = 0)
     if largest <= 1.0:
         return u, 1.0
     scale = 1.0 / largest
