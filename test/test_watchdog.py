@@ -116,9 +116,7 @@ CASES = [
 @pytest.mark.parametrize("case", CASES, ids=[case.interface for case in CASES])
 def test_watchdog_trips_stops_holds_and_clears(graph, case):
     watchdog = {} if case.watchdog_interfaces is None else {"watchdog_interfaces": case.watchdog_interfaces}
-    sim = graph.add(
-        RobotSimNode, mode="realtime", dt=DT, command_timeout=COMMAND_TIMEOUT, robot=case.robot, **watchdog
-    )
+    sim = graph.add(RobotSimNode, mode="realtime", dt=DT, command_timeout=COMMAND_TIMEOUT, robot=case.robot, **watchdog)
     trips: list[tuple[float, int, np.ndarray]] = []  # (monotonic, ROS clock ns, q) at each trip
     expire = sim.sim.expire
 

@@ -321,5 +321,6 @@ def main(args: list[str] | None = None) -> int:
     """Play the bag; exit at its end (unless loop) or on SIGINT/SIGTERM; a bag that breaks part way exits 2."""
     return run_with_ros2_bag_forms(BagPlayer, args, BAG_PLAY, _play_options, _play_parameters)
 
+
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -262,5 +262,6 @@ def main(args: list[str] | None = None) -> int:
     """Record until SIGINT/SIGTERM; destroying the node closes the bag."""
     return run_with_ros2_bag_forms(BagRecorder, args, BAG_RECORD, _record_options, _record_parameters)
 
+
 if __name__ == "__main__":
     raise SystemExit(main())
