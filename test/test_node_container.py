@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from processes import executable, logs, running
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -54,12 +55,24 @@ def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(grap
     monitor.create_subscription(
         JointState, "joint_states", lambda m: states.setdefault(time_ns(m.header.stamp), np.array(m.position)), 1000
     )
+    diagnostics: dict[str, str] = {}  # the last report of each node, to say where a stalled run stopped
+
+    def keep_reports(message: DiagnosticArray) -> None:
+        for status in message.status:
+            diagnostics[status.name] = ", ".join(f"{pair.key}={pair.value}" for pair in status.values)[:400]
+
+    monitor.create_subscription(DiagnosticArray, "/diagnostics", keep_reports, 100)
     dt_ns = 10_000_000
     with running({"node_container": [str(path)]}, tmp_path) as processes:
         container = processes["node_container"]
-        graph.spin_until(
-            lambda: CYCLES * dt_ns in states or container.exited() is not None, 90, f"the state of step {CYCLES}"
-        )
+        try:
+            graph.spin_until(
+                lambda: CYCLES * dt_ns in states or container.exited() is not None, 90, f"the state of step {CYCLES}"
+            )
+        except AssertionError as stalled:
+            last = max(states, default=-dt_ns) // dt_ns
+            reports = "; ".join(f"{name}: {values}" for name, values in diagnostics.items())
+            raise AssertionError(f"{stalled}; the last state heard was step {last}; diagnostics: {reports}") from None
         assert container.exited() is None, logs(tmp_path)
         container.popen.send_signal(signal.SIGINT)
         code = container.popen.wait(timeout=10)
