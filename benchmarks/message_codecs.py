@@ -53,8 +53,10 @@ from ros_adapters.codecs import (
     decode_wrench_stamped,
     encode_clock,
 )
+from ros_adapters.codecs.trajectories import MultiDOFPointsEncoder
 from ros_adapters.joint_order import JointOrder
 from ros_adapters.messages import (
+    ReferencePointValues,
     float_array,
     joint_reference_samples,
     joint_samples,
@@ -198,7 +200,8 @@ def cases() -> list[MessageCase]:
     state_encoder = JointStateEncoder(names)
     command_encoder = Float64MultiArrayEncoder()
     task_error_encoder = Float64MultiArrayEncoder.labelled(TASK_ERROR_LABEL, 4)
-    reference_encoder = TrajectoryEncoder(MULTI_DOF, [], "base_link")
+    reference_encoder = MultiDOFPointsEncoder([], "base_link")  # the pose publishers' path
+    point_values = ReferencePointValues()
     wrench_encoder = WrenchStampedEncoder(SENSOR_FRAME)
     wrench = np.array([1.5, -2.25, 10.125, 0.0625, -0.03125, 0.5])
     wrench_message = WrenchStamped()  # robot_sim's old path: built once, refilled per publish
@@ -230,7 +233,7 @@ def cases() -> list[MessageCase]:
             lambda: reference_points_message(chosen, STAMP_NS, "base_link", ""),
             reference_samples,
             lambda: reference_encoder.encode(
-                Stamp.from_ns(STAMP_NS), [reference_point_numbers(s, t) for t, s in chosen]
+                Stamp.from_ns(STAMP_NS), [(point_values(s), Stamp.from_ns(t)) for t, s in chosen]
             ),
             TrajectoryDecoder(MULTI_DOF).decode,
             lambda values: pose_samples(values.stamp.ns, values.points),

@@ -78,11 +78,9 @@ def run(graph, down: float, **controller) -> tuple[np.ndarray, Callable[[float],
     return np.array(history[:CYCLES]), reference
 
 
-def test_hybrid_presses_the_table_with_10_n_and_slides_along_it(graph):
-    """Measured (scratch merge with the contact branch, load ~14): contact at 1.27 s (v_max 2 cm/s over
-    2.5 cm), peak 11.07 N, |f_z - 10| < 0.1 N 0.12 s later; sliding 0.2 m at 5 cm/s: |f_z - 10| <= 0.0009 N,
-    path error 0.018 mm, friction -5.0 N along x (mu 0.5 of 10 N)."""
-    history, reference = run(graph, 0.0)
+def assert_pressed_with_10_n_and_slid(history: np.ndarray, reference: Callable[[float], PoseReference]) -> None:
+    """The issue's press and slide: within 0.1 N of 10 N less than 1 s after contact, |f_z - 10| < 0.1 N and
+    the path within 1 mm while sliding, and the table's friction mu f_n = 5 N against the motion."""
     time, x, fx, fz = history[:, 0], history[:, 1], history[:, 4], history[:, 6]
     contact = time[np.argmax(fz > 0.05)]
     reached = time[np.argmax(np.abs(fz - 10.0) < 0.1)]
@@ -92,6 +90,14 @@ def test_hybrid_presses_the_table_with_10_n_and_slides_along_it(graph):
     assert np.abs(fz[sliding] - 10.0).max() < 0.1, f"f_z off by {np.abs(fz[sliding] - 10.0).max():.3g} N"
     assert path_error.max() < 1e-3, f"path error {path_error.max() * 1e3:.3g} mm"
     assert np.nanmean(fx[sliding]) == pytest.approx(-5.0, rel=0.05)  # the table's friction, mu f_n
+
+
+def test_hybrid_presses_the_table_with_10_n_and_slides_along_it(graph):
+    """Measured (scratch merge with the contact branch, load ~14): contact at 1.27 s (v_max 2 cm/s over
+    2.5 cm), peak 11.07 N, |f_z - 10| < 0.1 N 0.12 s later; sliding 0.2 m at 5 cm/s: |f_z - 10| <= 0.0009 N,
+    path error 0.018 mm, friction -5.0 N along x (mu 0.5 of 10 N)."""
+    history, reference = run(graph, 0.0)
+    assert_pressed_with_10_n_and_slid(history, reference)
 
 
 def test_without_force_control_a_position_command_into_the_table_gets_what_its_spring_gives(graph):
@@ -246,12 +252,4 @@ def test_impedance_with_a_force_loop_presses_the_table_with_10_n_and_slides_alon
     force loop (impedance only): 0.68 N, 2.0 mm."""
     impedance = CONFIG.with_name("kinematic_controller_press_impedance.yaml").read_text()
     history, reference = run(graph, 0.0, **yaml.safe_load(impedance)["kinematic_controller"]["ros__parameters"])
-    time, x, fx, fz = history[:, 0], history[:, 1], history[:, 4], history[:, 6]
-    contact = time[np.argmax(fz > 0.05)]
-    reached = time[np.argmax(np.abs(fz - 10.0) < 0.1)]
-    sliding = (time > SLIDE_FROM + 0.2) & (time < SLIDE_FROM + LENGTH / SPEED)
-    path_error = np.abs(x - np.array([reference(t).position[0] for t in time]))[sliding]
-    assert reached - contact < 1.0, f"contact at {contact:.2f} s, within 0.1 N of 10 N from {reached:.2f} s"
-    assert np.abs(fz[sliding] - 10.0).max() < 0.1, f"f_z off by {np.abs(fz[sliding] - 10.0).max():.3g} N"
-    assert path_error.max() < 1e-3, f"path error {path_error.max() * 1e3:.3g} mm"
-    assert np.nanmean(fx[sliding]) == pytest.approx(-5.0, rel=0.05)  # the table's friction, mu f_n
+    assert_pressed_with_10_n_and_slid(history, reference)

@@ -125,6 +125,18 @@ def test_a_wrench_moved_to_another_point_keeps_its_power_on_every_rigid_motion()
         assert power_point == pytest.approx(power_frame, rel=1e-12)
 
 
+def reference_off_the_tool(kinematics: Kinematics, *accelerations: np.ndarray) -> PoseReference:
+    """A pose reference a few cm and degrees off the tool at the kinematics' q, moving, with the given
+    (linear, angular) accelerations if any."""
+    return PoseReference(
+        np.array([0.58, 0.02, 0.36]),
+        Rotation.from_rotvec([0.05, -0.03, 0.02]).as_matrix() @ kinematics.placement(TOOL).rotation,
+        np.array([0.01, 0.0, -0.02]),
+        np.array([0.0, 0.1, 0.0]),
+        *accelerations,
+    )
+
+
 def test_impedance_torque_is_j_transpose_of_the_spring_damper_wrench_plus_pinocchio_gravity():
     dynamics = RigidBodyDynamics(KR5)
     stiffness, damping = np.array([300.0, 400.0, 0.0, 20.0, 30.0, 40.0]), np.array([30.0, 40.0, 50.0, 2.0, 3.0, 4.0])
@@ -133,12 +145,7 @@ def test_impedance_torque_is_j_transpose_of_the_spring_damper_wrench_plus_pinocc
     q, qd = PRESS_START + 0.05, np.array([0.1, -0.2, 0.3, 0.1, 0.0, -0.1])
     kinematics = Kinematics(KR5)
     kinematics.update(q)
-    reference = PoseReference(
-        np.array([0.58, 0.02, 0.36]),
-        Rotation.from_rotvec([0.05, -0.03, 0.02]).as_matrix() @ kinematics.placement(TOOL).rotation,
-        np.array([0.01, 0.0, -0.02]),
-        np.array([0.0, 0.1, 0.0]),
-    )
+    reference = reference_off_the_tool(kinematics)
     desired = np.array([1.0, -2.0, 10.0, 0.1, 0.2, 0.0])
     tau = impedance.torque(kinematics, reference, qd, desired)
 
@@ -168,14 +175,7 @@ def test_inertia_shaping_gives_the_tool_the_acceleration_of_the_desired_impedanc
     q, qd = PRESS_START + 0.05, np.array([0.1, -0.2, 0.3, 0.1, 0.0, -0.1])
     kinematics = Kinematics(KR5)
     kinematics.update(q)
-    reference = PoseReference(
-        np.array([0.58, 0.02, 0.36]),
-        Rotation.from_rotvec([0.05, -0.03, 0.02]).as_matrix() @ kinematics.placement(TOOL).rotation,
-        np.array([0.01, 0.0, -0.02]),
-        np.array([0.0, 0.1, 0.0]),
-        np.array([0.3, -0.1, 0.2]),
-        np.array([0.5, 0.0, -0.4]),
-    )
+    reference = reference_off_the_tool(kinematics, np.array([0.3, -0.1, 0.2]), np.array([0.5, 0.0, -0.4]))
     desired, measured = np.array([1.0, -2.0, 10.0, 0.1, 0.2, 0.0]), np.array([3.0, 1.0, 12.0, -0.2, 0.1, 0.3])
     tau = impedance.torque(kinematics, reference, qd, desired, measured)
 
