@@ -71,7 +71,9 @@ REPETITIONS = 5
 STARTUP_TIMEOUT = 30.0
 RUN_TIMEOUT = 60.0
 SPIN_ONCE_TIMEOUT = 0.05
-TARGET_RTF = 50.0
+#: Issue 10: the full graph >= 100x real time, and within 1.6x of the floor measured in the same run.
+TARGET_RTF = 100.0
+TARGET_FLOOR_RATIO = 1.6
 LOOPS = ("spin_once", "future")
 #: The graphs also timed on the WaitSetExecutor (loop "wait_set"), beside spin_once.
 WAIT_SET_KINDS = ("full", "floor")
@@ -602,6 +604,17 @@ def run(details: bool = True) -> dict[str, Any]:
             TARGET_RTF,
             "x",
             at_most=False,
+        )
+        for kind, points in FULL.items()
+        for loop in LOOPS
+    ]
+    targets += [
+        target(
+            f"full graph us/step against the floor, points_per_message {points} [{loop}]",
+            by[kind, loop]["us_per_step"] / by["floor", loop]["us_per_step"],
+            TARGET_FLOOR_RATIO,
+            "x",
+            at_most=True,
         )
         for kind, points in FULL.items()
         for loop in LOOPS
