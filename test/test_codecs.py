@@ -417,6 +417,79 @@ def test_an_encoder_follows_array_lengths_that_change() -> None:
         assert (list(message.position), list(message.velocity), list(message.effort)) == (position, velocity, [])
 
 
+def other_values(message: Any) -> Any:
+    """The message with every float64 and every integer changed and its strings and lengths kept:
+    the next message of a stream, in the same layout."""
+    if hasattr(message, "get_fields_and_field_types"):
+        changed = type(message)()
+        for name in message.get_fields_and_field_types():
+            setattr(changed, name, other_values(getattr(message, name)))
+        return changed
+    if isinstance(message, float):
+        return -2.0 * message + 1.0
+    if isinstance(message, int):
+        return message ^ 1  # in the range of every int32 and uint32
+    if isinstance(message, array.array | np.ndarray):
+        return [other_values(float(value)) for value in message]
+    if isinstance(message, list | tuple):
+        return [other_values(item) for item in message]
+    return message
+
+
+STREAMED = ("JointState", "MultiDOFJointTrajectory", "JointTrajectory")
+
+
+@pytest.mark.parametrize("case", [CASES[name] for name in STREAMED], ids=STREAMED)
+def test_a_decoder_reads_each_message_of_a_stream_anew(case: Case) -> None:
+    """The messages after the first in its layout (read at the offsets found then) give their own values.
+
+    Our encoder's bytes repeat the layout to the padding; rclpy's may not (stale padding bytes)."""
+
+    @settings(max_examples=100, deadline=None)
+    @given(case.messages)
+    def check(message: Any) -> None:
+        decode = case.new_decoder()
+        for sent in (message, other_values(message), message):
+            for data in (case.encode(sent), serialize_message(sent)):
+                assert canonical(decode(data)) == canonical(sent)
+
+    check()
+
+
+def _padded_to(data: bytes, size: int) -> bytes:
+    assert len(data) <= size, f"{len(data)} bytes, more than the {size} of the message before"
+    return data + bytes(size - len(data))  # bytes after a message's content are not read
+
+
+@pytest.mark.parametrize(
+    ("case", "first", "second"),
+    [
+        (
+            CASES["JointState"],
+            JointState(name=["a"], position=[1.0], velocity=[2.0]),
+            JointState(name=["a"], position=[1.0], effort=[3.0]),
+        ),
+        (
+            CASES["MultiDOFJointTrajectory"],
+            MultiDOFJointTrajectory(points=[MultiDOFJointTrajectoryPoint(transforms=[Transform()], velocities=[Twist()])]),
+            MultiDOFJointTrajectory(points=[MultiDOFJointTrajectoryPoint(transforms=[Transform()])]),
+        ),
+        (
+            CASES["JointTrajectory"],
+            JointTrajectory(points=[JointTrajectoryPoint(positions=[1.0], velocities=[2.0])]),
+            JointTrajectory(points=[JointTrajectoryPoint(positions=[1.0], accelerations=[2.0])]),
+        ),
+    ],
+    ids=["JointState", "MultiDOFJointTrajectory", "JointTrajectory"],
+)
+def test_a_message_of_the_same_size_in_another_layout_is_read_as_its_own(case: Case, first: Any, second: Any) -> None:
+    """Same size, same header, one sequence's length moved: the second message's values, not the first's layout."""
+    decode = case.new_decoder()
+    first_bytes = case.encode(first)
+    assert canonical(decode(first_bytes)) == canonical(first)
+    assert canonical(decode(_padded_to(case.encode(second), len(first_bytes)))) == canonical(second)
+
+
 # ---------------------------------------------------------------- malformed bytes: one named error, never a crash
 
 

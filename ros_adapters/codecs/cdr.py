@@ -24,11 +24,16 @@ from control_core.time import nanoseconds
 ENCAPSULATION = b"\x00\x01\x00\x00"
 #: Where the payload starts: alignment is counted from here.
 PAYLOAD_START = len(ENCAPSULATION)
+#: What CdrReader checks of the encapsulation: little-endian CDR.
+LITTLE_ENDIAN = ENCAPSULATION[:2]
+#: Where a message that starts with a header's stamp has its stamp's end.
+STAMP_END = PAYLOAD_START + 8
 FLOAT64 = np.dtype("<f8")
 _UINT32 = struct.Struct("<I")
 _TIME = struct.Struct("<iI")
-_EMPTY = np.empty(0, dtype=FLOAT64)
-_EMPTY.flags.writeable = False
+#: What a reader gives for an empty float64 sequence.
+EMPTY_FLOAT64 = np.empty(0, dtype=FLOAT64)
+EMPTY_FLOAT64.flags.writeable = False
 _NANOSECONDS_PER_SECOND = 1_000_000_000
 
 
@@ -52,6 +57,16 @@ class Stamp(NamedTuple):
     def ns(self) -> int:
         """The time [ns] the stamp stands for."""
         return nanoseconds(self.sec, self.nanosec)
+
+
+def aligned(offset: int, alignment: int) -> int:
+    """The first offset from `offset` on at an `alignment` boundary (counted from the payload's start)."""
+    return offset + (PAYLOAD_START - offset) % alignment
+
+
+def read_stamp(data: bytes, offset: int) -> Stamp:
+    """The Time or Duration at `offset` of bytes already known to hold one there."""
+    return Stamp._make(_TIME.unpack_from(data, offset))
 
 
 class CdrReader:
@@ -104,7 +119,7 @@ class CdrReader:
         return count
 
     def stamp(self, what: str) -> Stamp:
-        return Stamp._make(_TIME.unpack_from(self.data, self._take(8, 4, what)))
+        return read_stamp(self.data, self._take(8, 4, what))
 
     def string(self, what: str) -> str:
         data = self.data
@@ -132,7 +147,7 @@ class CdrReader:
         """A float64 sequence as a read-only view, shape (count,)."""
         count = self.count(8, what)
         if count == 0:
-            return _EMPTY
+            return EMPTY_FLOAT64
         return np.frombuffer(self.data, FLOAT64, count, self._take(8 * count, 8, what))
 
     def float64_array(self, count: int, what: str) -> np.ndarray:
@@ -143,7 +158,7 @@ class CdrReader:
         """A sequence of structs of `width` float64 each (Transform: 7, Twist: 6), shape (count, width)."""
         count = self.count(8 * width, what)
         if count == 0:
-            return _EMPTY.reshape(0, width)
+            return EMPTY_FLOAT64.reshape(0, width)
         start = self._take(8 * width * count, 8, what)
         return np.frombuffer(self.data, FLOAT64, width * count, start).reshape(count, width)
 

@@ -7,7 +7,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import FLOAT64, CdrReader, CdrWriter, Stamp, StringsCache, stamp_bytes
+from ros_adapters.codecs.cdr import (
+    EMPTY_FLOAT64,
+    FLOAT64,
+    LITTLE_ENDIAN,
+    PAYLOAD_START,
+    STAMP_END,
+    CdrReader,
+    CdrWriter,
+    Stamp,
+    StringsCache,
+    aligned,
+    read_stamp,
+    stamp_bytes,
+)
 
 TYPE_NAME = "sensor_msgs/JointState"
 
@@ -23,25 +36,69 @@ class JointStateValues(NamedTuple):
     effort: np.ndarray
 
 
+class _Layout(NamedTuple):
+    """Where the fields of one JointState's bytes are, to read the next of the same layout."""
+
+    size: int  # the message's bytes
+    block: bytes  # from the stamp's end through position's count: frame_id, names and the count
+    counts: tuple[tuple[int, bytes], ...]  # velocity's and effort's count: (offset, its 4 bytes)
+    frame_id: str
+    names: tuple[str, ...]
+    arrays: tuple[tuple[int, int], ...]  # position, velocity, effort: (offset of the values, count)
+
+
 class JointStateDecoder:
-    """Decodes JointState bytes; the names are decoded again only when their bytes change."""
+    """Decodes JointState bytes; the names are decoded again only when their bytes change.
+
+    Bytes of the last message's layout (the same size, frame_id, names and array lengths: a
+    sim's stream) are read at the offsets found then, with no reader: the same values.
+    """
 
     def __init__(self) -> None:
         self._names = StringsCache()
+        self._layout: _Layout | None = None
 
     def decode(self, data: bytes) -> JointStateValues:
         """The values of one message; CodecError if the bytes are not a JointState."""
+        layout = self._layout
+        if (
+            layout is not None
+            and len(data) == layout.size
+            and data.startswith(LITTLE_ENDIAN)
+            and data.startswith(layout.block, STAMP_END)
+            and all(data.startswith(count, offset) for offset, count in layout.counts)
+        ):
+            return JointStateValues(
+                read_stamp(data, PAYLOAD_START),
+                layout.frame_id,
+                layout.names,
+                *(np.frombuffer(data, FLOAT64, count, offset) if count else EMPTY_FLOAT64 for offset, count in layout.arrays),
+            )
+        return self._read(data)
+
+    def _read(self, data: bytes) -> JointStateValues:
+        """`decode` field by field through a reader; the layout is kept for the next message."""
         reader = CdrReader(data, TYPE_NAME)
         stamp = reader.stamp("header.stamp")
         frame_id = reader.string("header.frame_id")
-        return JointStateValues(
-            stamp,
+        names = self._names.read(reader, "name")
+        count_offsets, arrays = [], []
+        for what in ("position", "velocity", "effort"):
+            count_offsets.append(aligned(reader.offset, 4))
+            arrays.append(reader.float64s(what))
+        count_ends = [offset + 4 for offset in count_offsets]
+        self._layout = _Layout(
+            len(data),
+            data[STAMP_END : count_ends[0]],
+            tuple((offset, data[offset:end]) for offset, end in zip(count_offsets[1:], count_ends[1:], strict=True)),
             frame_id,
-            self._names.read(reader, "name"),
-            reader.float64s("position"),
-            reader.float64s("velocity"),
-            reader.float64s("effort"),
+            names,
+            tuple(
+                (aligned(end, 8) if array.size else end, array.size)
+                for end, array in zip(count_ends, arrays, strict=True)
+            ),
         )
+        return JointStateValues(stamp, frame_id, names, *arrays)
 
 
 class JointStateEncoder:

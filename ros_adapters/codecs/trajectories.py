@@ -16,12 +16,17 @@ import numpy as np
 
 from ros_adapters.codecs.cdr import (
     ENCAPSULATION,
+    FLOAT64,
+    LITTLE_ENDIAN,
     PAYLOAD_START,
+    STAMP_END,
     CdrReader,
     CdrWriter,
     CodecError,
     Stamp,
     StringsCache,
+    aligned,
+    read_stamp,
     stamp_bytes,
 )
 
@@ -64,23 +69,64 @@ class TrajectoryValues(NamedTuple):
     points: tuple[MultiDOFPoint, ...] | tuple[JointPoint, ...]
 
 
-def _read_multi_dof_point(reader: CdrReader) -> MultiDOFPoint:
-    return MultiDOFPoint(
-        reader.float64_records(TRANSFORM_WIDTH, "points.transforms"),
-        reader.float64_records(TWIST_WIDTH, "points.velocities"),
-        reader.float64_records(TWIST_WIDTH, "points.accelerations"),
-        reader.stamp("points.time_from_start"),
-    )
+#: A point's float64 sequences, in order: (the field's name, float64 per element; 0 for plain float64s).
+_MULTI_DOF_SEQUENCES = (
+    ("points.transforms", TRANSFORM_WIDTH),
+    ("points.velocities", TWIST_WIDTH),
+    ("points.accelerations", TWIST_WIDTH),
+)
+_JOINT_SEQUENCES = (("points.positions", 0), ("points.velocities", 0), ("points.accelerations", 0), ("points.effort", 0))
 
 
-def _read_joint_point(reader: CdrReader) -> JointPoint:
-    return JointPoint(
-        reader.float64s("points.positions"),
-        reader.float64s("points.velocities"),
-        reader.float64s("points.accelerations"),
-        reader.float64s("points.effort"),
-        reader.stamp("points.time_from_start"),
-    )
+class _Sequence(NamedTuple):
+    """Where one float64 sequence of a point was: its count and its values."""
+
+    count_offset: int
+    count_bytes: bytes
+    values_offset: int
+    size: int  # float64 values
+    shape: tuple[int, int] | None  # (count, width) for records, None for plain float64s
+    empty: np.ndarray | None  # what the sequence reads as when it is empty, else None
+
+
+class _Layout(NamedTuple):
+    """Where the fields of one trajectory's bytes are, to read the next of the same layout."""
+
+    size: int  # the message's bytes
+    block: bytes  # from the stamp's end through points' count: frame_id, joint_names and the count
+    frame_id: str
+    joint_names: tuple[str, ...]
+    points: tuple[tuple[tuple[_Sequence, ...], int], ...]  # per point: its sequences, its time_from_start's offset
+
+
+def _read_point(reader: CdrReader, layout: TrajectoryLayout) -> tuple[MultiDOFPoint | JointPoint, tuple]:
+    """One point, field by field, and where its fields were (a _Layout's point)."""
+    values, sequences = [], []
+    for what, width in layout.sequences:
+        count_offset = aligned(reader.offset, 4)
+        array = reader.float64_records(width, what) if width else reader.float64s(what)
+        sequences.append(
+            _Sequence(
+                count_offset,
+                reader.data[count_offset : count_offset + 4],
+                reader.offset - array.nbytes,
+                array.size,
+                array.shape if width else None,
+                None if array.size else array,
+            )
+        )
+        values.append(array)
+    stamp_offset = aligned(reader.offset, 4)
+    values.append(reader.stamp("points.time_from_start"))
+    return layout.point(*values), (tuple(sequences), stamp_offset)
+
+
+def _view(data: bytes, sequence: _Sequence) -> np.ndarray:
+    """A sequence's values where _read_point found them: the same read-only view."""
+    if sequence.empty is not None:
+        return sequence.empty
+    values = np.frombuffer(data, FLOAT64, sequence.size, sequence.values_offset)
+    return values if sequence.shape is None else values.reshape(sequence.shape)
 
 
 def _write_multi_dof_point(writer: CdrWriter, point: MultiDOFPoint) -> None:
@@ -101,30 +147,66 @@ class TrajectoryLayout(NamedTuple):
 
     type_name: str
     smallest_point: int  # bytes on the wire: empty sequences (a uint32 each) and the Duration
-    read_point: Callable[[CdrReader], MultiDOFPoint | JointPoint]
+    point: type[MultiDOFPoint] | type[JointPoint]
+    sequences: tuple[tuple[str, int], ...]  # the point's float64 sequences: (name, float64 per element or 0)
     write_point: Callable[[CdrWriter, MultiDOFPoint | JointPoint], None]
 
 
-MULTI_DOF = TrajectoryLayout(MULTI_DOF_TYPE_NAME, 3 * 4 + 8, _read_multi_dof_point, _write_multi_dof_point)
-JOINT = TrajectoryLayout(JOINT_TYPE_NAME, 4 * 4 + 8, _read_joint_point, _write_joint_point)
+MULTI_DOF = TrajectoryLayout(MULTI_DOF_TYPE_NAME, 3 * 4 + 8, MultiDOFPoint, _MULTI_DOF_SEQUENCES, _write_multi_dof_point)
+JOINT = TrajectoryLayout(JOINT_TYPE_NAME, 4 * 4 + 8, JointPoint, _JOINT_SEQUENCES, _write_joint_point)
 
 
 class TrajectoryDecoder:
-    """Decodes one trajectory type; the joint names are decoded again only when their bytes change."""
+    """Decodes one trajectory type; the joint names are decoded again only when their bytes change.
+
+    Bytes of the last message's layout (the same size, frame_id, joint_names and sequence
+    lengths: a publisher's stream) are read at the offsets found then, with no reader: the
+    same values.
+    """
 
     def __init__(self, layout: TrajectoryLayout) -> None:
         self.layout = layout
         self._joint_names = StringsCache()
+        self._last: _Layout | None = None
 
     def decode(self, data: bytes) -> TrajectoryValues:
         """The values of one message; CodecError if the bytes are not this trajectory type."""
+        last = self._last
+        if (
+            last is not None
+            and len(data) == last.size
+            and data.startswith(LITTLE_ENDIAN)
+            and data.startswith(last.block, STAMP_END)
+            and all(
+                data.startswith(sequence.count_bytes, sequence.count_offset)
+                for sequences, _ in last.points
+                for sequence in sequences
+            )
+        ):
+            point = self.layout.point
+            return TrajectoryValues(
+                read_stamp(data, PAYLOAD_START),
+                last.frame_id,
+                last.joint_names,
+                tuple(
+                    point(*(_view(data, sequence) for sequence in sequences), read_stamp(data, stamp_offset))
+                    for sequences, stamp_offset in last.points
+                ),
+            )
+        return self._read(data)
+
+    def _read(self, data: bytes) -> TrajectoryValues:
+        """`decode` field by field through a reader; the layout is kept for the next message."""
         layout = self.layout
         reader = CdrReader(data, layout.type_name)
         stamp = reader.stamp("header.stamp")
         frame_id = reader.string("header.frame_id")
         joint_names = self._joint_names.read(reader, "joint_names")
         count = reader.count(layout.smallest_point, "points")
-        return TrajectoryValues(stamp, frame_id, joint_names, tuple(layout.read_point(reader) for _ in range(count)))
+        block = data[STAMP_END : reader.offset]
+        points, offsets = zip(*(_read_point(reader, layout) for _ in range(count)), strict=True) if count else ((), ())
+        self._last = _Layout(len(data), block, frame_id, joint_names, offsets)
+        return TrajectoryValues(stamp, frame_id, joint_names, points)
 
 
 def _header_writer(type_name: str, joint_names: Sequence[str], frame_id: str) -> CdrWriter:
