@@ -5,7 +5,8 @@
 - `jerk_rms`: the RMS of the third divided difference of q(t) [rad/s^3];
 - `peak_magnitude`, `peak_difference_speed`: max |x| of samples, and max |dq/dt| from the
   differences of q over the stamps [rad/s];
-- `largest_magnitude`: max |x_i| of one small vector, for the control cycle.
+- `largest_magnitude`: max |x_i| of one small vector, for the control cycle;
+- `all_finite`: whether a few numbers (a message's) are all finite, for the nodes' input checks.
 """
 
 from __future__ import annotations
@@ -55,6 +56,15 @@ def largest_magnitude(vector: np.ndarray) -> float:
     """
     magnitudes = list(map(abs, vector.tolist()))
     return math.nan if math.isnan(sum(magnitudes)) else max(magnitudes, default=0.0)
+
+
+def all_finite(numbers: list[float]) -> bool:
+    """True when every number is finite, as np.all(np.isfinite(x)).
+
+    In Python floats, like largest_magnitude: a nan or an infinity carries into the sum, so a
+    finite sum means every number is; only a sum that overflows is looked at number by number.
+    """
+    return math.isfinite(sum(numbers)) or all(map(math.isfinite, numbers))
 
 
 def peak_difference_speed(stamps: np.ndarray, positions: np.ndarray) -> float:

@@ -282,7 +282,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
             if self.joint_space:
                 raise MessageRejected("the joint task follows joint_reference, not a pose reference")
             trajectory = self.reference_decoder.decode(wire_bytes(message))
-            if trajectory.joint_names and list(trajectory.joint_names) != [self.end_effector_frame]:
+            if trajectory.joint_names and trajectory.joint_names != (self.end_effector_frame,):
                 raise MessageRejected(
                     f"it is for frame(s) {list(trajectory.joint_names)}, this controller drives "
                     f"'{self.end_effector_frame}'"

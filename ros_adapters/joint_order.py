@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from sensor_msgs.msg import JointState
 
+from control_core.metrics import all_finite
 from ros_adapters.messages import MessageRejected, joint_indices
 
 
@@ -35,6 +36,6 @@ class JointOrder:
         if self._cache is None or self._cache[0] != names:
             self._cache = (names, np.array(joint_indices(names, self.joint_names, "joint_states")))
         vector = np.asarray(values, dtype=float)[self._cache[1]]
-        if not np.all(np.isfinite(vector)):
+        if not all_finite(vector.tolist()):
             raise MessageRejected(f"joint_states has non-finite {what}")
         return vector

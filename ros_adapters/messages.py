@@ -8,6 +8,7 @@ No rclpy here: message classes only, so the conversions are unit-tested like the
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -23,6 +24,7 @@ from trajectory_msgs.msg import (
     MultiDOFJointTrajectoryPoint,
 )
 
+from control_core.metrics import all_finite
 from control_core.references.joint_reference import JointReference
 from control_core.references.pose_reference import PoseReference
 from control_core.time import nanoseconds
@@ -76,6 +78,13 @@ def _unit_rotation(coefficients: np.ndarray) -> np.ndarray:
     return pin.Quaternion(coefficients / norm).toRotationMatrix()
 
 
+@functools.lru_cache(maxsize=256)
+def _kept_unit_rotation(coefficients: bytes) -> np.ndarray:
+    """`_unit_rotation` of the float64 coefficients (x, y, z, w) in `coefficients`, kept: a stream's
+    R_d often repeats (the planar streams' is constant). Not to be changed: callers copy it."""
+    return _unit_rotation(np.frombuffer(coefficients, dtype=np.float64))
+
+
 _ORIGIN = np.zeros(3)
 
 
@@ -101,7 +110,8 @@ def set_transform(transform: Transform, placement: pin.SE3) -> None:
 
 
 def _finite(array: np.ndarray, what: str) -> np.ndarray:
-    if not np.all(np.isfinite(array)):
+    """`array` (one dimension) when its values are finite; MessageRejected naming `what` otherwise."""
+    if not all_finite(array.tolist()):
         raise MessageRejected(f"{what} has non-finite values")
     return array
 
@@ -247,12 +257,11 @@ def pose_samples(stamp_ns: int, points: Sequence[MultiDOFPoint]) -> list[tuple[i
             )
         )
         _finite(values, f"reference point {index}")
+        rotation = _kept_unit_rotation(values[3:7].tobytes()).copy()
         samples.append(
             (
                 stamp_ns + time_from_start.ns,
-                PoseReference(
-                    values[0:3], _unit_rotation(values[3:7]), values[7:10], values[10:13], values[13:16], values[16:19]
-                ),
+                PoseReference(values[0:3], rotation, values[7:10], values[10:13], values[13:16], values[16:19]),
             )
         )
     return samples

@@ -471,7 +471,9 @@ def _padded_to(data: bytes, size: int) -> bytes:
         ),
         (
             CASES["MultiDOFJointTrajectory"],
-            MultiDOFJointTrajectory(points=[MultiDOFJointTrajectoryPoint(transforms=[Transform()], velocities=[Twist()])]),
+            MultiDOFJointTrajectory(
+                points=[MultiDOFJointTrajectoryPoint(transforms=[Transform()], velocities=[Twist()])]
+            ),
             MultiDOFJointTrajectory(points=[MultiDOFJointTrajectoryPoint(transforms=[Transform()])]),
         ),
         (

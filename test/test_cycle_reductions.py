@@ -1,4 +1,4 @@
-"""The control cycle's float reductions equal numpy's own (largest_magnitude, limit_velocity)."""
+"""The control cycle's float reductions equal numpy's own (largest_magnitude, all_finite, limit_velocity)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from control_core.control.outputs import limit_velocity
-from control_core.metrics import largest_magnitude
+from control_core.metrics import all_finite, largest_magnitude
 
 VECTORS = arrays(np.float64, st.integers(1, 12), elements=st.floats(allow_nan=True, allow_infinity=True))
 
@@ -24,6 +24,18 @@ def test_largest_magnitude_is_numpys_max_of_abs_nan_included(vector):
 
 def test_largest_magnitude_of_nothing_is_zero():
     assert largest_magnitude(np.array([])) == 0.0
+
+
+@given(arrays(np.float64, st.integers(0, 20), elements=st.floats(allow_nan=True, allow_infinity=True)))
+def test_all_finite_is_numpys_all_isfinite(vector):
+    assert all_finite(vector.tolist()) == bool(np.all(np.isfinite(vector))), f"for {vector}"
+
+
+def test_finite_numbers_whose_sum_overflows_are_all_finite():
+    huge = float(np.finfo(np.float64).max)
+    assert all_finite([huge, huge, 1.0])
+    assert all_finite([-huge, -huge])
+    assert not all_finite([huge, huge, np.nan])
 
 
 @given(

@@ -41,10 +41,18 @@ class _Layout(NamedTuple):
 
     size: int  # the message's bytes
     block: bytes  # from the stamp's end through position's count: frame_id, names and the count
-    counts: tuple[tuple[int, bytes], ...]  # velocity's and effort's count: (offset, its 4 bytes)
+    velocity_count: tuple[bytes, int]  # velocity's count: its 4 bytes and their offset
+    effort_count: tuple[bytes, int]
     frame_id: str
     names: tuple[str, ...]
-    arrays: tuple[tuple[int, int], ...]  # position, velocity, effort: (offset of the values, count)
+    position: tuple[int, int]  # the values' offset and count
+    velocity: tuple[int, int]
+    effort: tuple[int, int]
+
+
+def _view(data: bytes, offset: int, count: int) -> np.ndarray:
+    """The float64 sequence of `count` values at `offset`, as CdrReader.float64s gives it."""
+    return np.frombuffer(data, FLOAT64, count, offset) if count else EMPTY_FLOAT64
 
 
 class JointStateDecoder:
@@ -66,13 +74,16 @@ class JointStateDecoder:
             and len(data) == layout.size
             and data.startswith(LITTLE_ENDIAN)
             and data.startswith(layout.block, STAMP_END)
-            and all(data.startswith(count, offset) for offset, count in layout.counts)
+            and data.startswith(*layout.velocity_count)
+            and data.startswith(*layout.effort_count)
         ):
             return JointStateValues(
                 read_stamp(data, PAYLOAD_START),
                 layout.frame_id,
                 layout.names,
-                *(np.frombuffer(data, FLOAT64, count, offset) if count else EMPTY_FLOAT64 for offset, count in layout.arrays),
+                _view(data, *layout.position),
+                _view(data, *layout.velocity),
+                _view(data, *layout.effort),
             )
         return self._read(data)
 
@@ -86,16 +97,17 @@ class JointStateDecoder:
         for what in ("position", "velocity", "effort"):
             count_offsets.append(aligned(reader.offset, 4))
             arrays.append(reader.float64s(what))
-        count_ends = [offset + 4 for offset in count_offsets]
+        position_count, velocity_count, effort_count = ((data[at : at + 4], at) for at in count_offsets)
         self._layout = _Layout(
             len(data),
-            data[STAMP_END : count_ends[0]],
-            tuple((offset, data[offset:end]) for offset, end in zip(count_offsets[1:], count_ends[1:], strict=True)),
+            data[STAMP_END : position_count[1] + 4],
+            velocity_count,
+            effort_count,
             frame_id,
             names,
-            tuple(
-                (aligned(end, 8) if array.size else end, array.size)
-                for end, array in zip(count_ends, arrays, strict=True)
+            *(
+                (aligned(at + 4, 8) if array.size else at + 4, array.size)
+                for at, array in zip(count_offsets, arrays, strict=True)
             ),
         )
         return JointStateValues(stamp, frame_id, names, *arrays)

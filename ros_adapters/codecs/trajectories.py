@@ -75,7 +75,12 @@ _MULTI_DOF_SEQUENCES = (
     ("points.velocities", TWIST_WIDTH),
     ("points.accelerations", TWIST_WIDTH),
 )
-_JOINT_SEQUENCES = (("points.positions", 0), ("points.velocities", 0), ("points.accelerations", 0), ("points.effort", 0))
+_JOINT_SEQUENCES = (
+    ("points.positions", 0),
+    ("points.velocities", 0),
+    ("points.accelerations", 0),
+    ("points.effort", 0),
+)
 
 
 class _Sequence(NamedTuple):
@@ -84,8 +89,7 @@ class _Sequence(NamedTuple):
     count_offset: int
     count_bytes: bytes
     values_offset: int
-    size: int  # float64 values
-    shape: tuple[int, int] | None  # (count, width) for records, None for plain float64s
+    shape: tuple[int, ...]  # (count,) or, for records, (count, width)
     empty: np.ndarray | None  # what the sequence reads as when it is empty, else None
 
 
@@ -94,6 +98,7 @@ class _Layout(NamedTuple):
 
     size: int  # the message's bytes
     block: bytes  # from the stamp's end through points' count: frame_id, joint_names and the count
+    counts: tuple[tuple[bytes, int], ...]  # every point's sequences' counts: (their 4 bytes, offset)
     frame_id: str
     joint_names: tuple[str, ...]
     points: tuple[tuple[tuple[_Sequence, ...], int], ...]  # per point: its sequences, its time_from_start's offset
@@ -110,8 +115,7 @@ def _read_point(reader: CdrReader, layout: TrajectoryLayout) -> tuple[MultiDOFPo
                 count_offset,
                 reader.data[count_offset : count_offset + 4],
                 reader.offset - array.nbytes,
-                array.size,
-                array.shape if width else None,
+                array.shape,
                 None if array.size else array,
             )
         )
@@ -125,8 +129,7 @@ def _view(data: bytes, sequence: _Sequence) -> np.ndarray:
     """A sequence's values where _read_point found them: the same read-only view."""
     if sequence.empty is not None:
         return sequence.empty
-    values = np.frombuffer(data, FLOAT64, sequence.size, sequence.values_offset)
-    return values if sequence.shape is None else values.reshape(sequence.shape)
+    return np.ndarray(sequence.shape, FLOAT64, data, sequence.values_offset)
 
 
 def _write_multi_dof_point(writer: CdrWriter, point: MultiDOFPoint) -> None:
@@ -152,7 +155,9 @@ class TrajectoryLayout(NamedTuple):
     write_point: Callable[[CdrWriter, MultiDOFPoint | JointPoint], None]
 
 
-MULTI_DOF = TrajectoryLayout(MULTI_DOF_TYPE_NAME, 3 * 4 + 8, MultiDOFPoint, _MULTI_DOF_SEQUENCES, _write_multi_dof_point)
+MULTI_DOF = TrajectoryLayout(
+    MULTI_DOF_TYPE_NAME, 3 * 4 + 8, MultiDOFPoint, _MULTI_DOF_SEQUENCES, _write_multi_dof_point
+)
 JOINT = TrajectoryLayout(JOINT_TYPE_NAME, 4 * 4 + 8, JointPoint, _JOINT_SEQUENCES, _write_joint_point)
 
 
@@ -177,11 +182,7 @@ class TrajectoryDecoder:
             and len(data) == last.size
             and data.startswith(LITTLE_ENDIAN)
             and data.startswith(last.block, STAMP_END)
-            and all(
-                data.startswith(sequence.count_bytes, sequence.count_offset)
-                for sequences, _ in last.points
-                for sequence in sequences
-            )
+            and all(data.startswith(count, offset) for count, offset in last.counts)
         ):
             point = self.layout.point
             return TrajectoryValues(
@@ -205,7 +206,10 @@ class TrajectoryDecoder:
         count = reader.count(layout.smallest_point, "points")
         block = data[STAMP_END : reader.offset]
         points, offsets = zip(*(_read_point(reader, layout) for _ in range(count)), strict=True) if count else ((), ())
-        self._last = _Layout(len(data), block, frame_id, joint_names, offsets)
+        counts = tuple(
+            (sequence.count_bytes, sequence.count_offset) for sequences, _ in offsets for sequence in sequences
+        )
+        self._last = _Layout(len(data), block, counts, frame_id, joint_names, offsets)
         return TrajectoryValues(stamp, frame_id, joint_names, points)
 
 
