@@ -7,7 +7,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import FLOAT64, CdrReader, CdrWriter, Stamp, StringsCache, stamp_bytes
+from ros_adapters.codecs.cdr import (
+    EMPTY_FLOAT64,
+    FLOAT64,
+    LITTLE_ENDIAN,
+    PAYLOAD_START,
+    STAMP_END,
+    CdrReader,
+    CdrWriter,
+    Stamp,
+    StringsCache,
+    aligned,
+    read_stamp,
+    stamp_bytes,
+)
 
 TYPE_NAME = "sensor_msgs/JointState"
 
@@ -23,25 +36,81 @@ class JointStateValues(NamedTuple):
     effort: np.ndarray
 
 
+class _Layout(NamedTuple):
+    """Where the fields of one JointState's bytes are, to read the next of the same layout."""
+
+    size: int  # the message's bytes
+    block: bytes  # from the stamp's end through position's count: frame_id, names and the count
+    velocity_count: tuple[bytes, int]  # velocity's count: its 4 bytes and their offset
+    effort_count: tuple[bytes, int]
+    frame_id: str
+    names: tuple[str, ...]
+    position: tuple[int, int]  # the values' offset and count
+    velocity: tuple[int, int]
+    effort: tuple[int, int]
+
+
+def _view(data: bytes, offset: int, count: int) -> np.ndarray:
+    """The float64 sequence of `count` values at `offset`, as CdrReader.float64s gives it."""
+    return np.frombuffer(data, FLOAT64, count, offset) if count else EMPTY_FLOAT64
+
+
 class JointStateDecoder:
-    """Decodes JointState bytes; the names are decoded again only when their bytes change."""
+    """Decodes JointState bytes; the names are decoded again only when their bytes change.
+
+    Bytes of the last message's layout (the same size, frame_id, names and array lengths: a
+    sim's stream) are read at the offsets found then, with no reader: the same values.
+    """
 
     def __init__(self) -> None:
         self._names = StringsCache()
+        self._layout: _Layout | None = None
 
     def decode(self, data: bytes) -> JointStateValues:
         """The values of one message; CodecError if the bytes are not a JointState."""
+        layout = self._layout
+        if (
+            layout is not None
+            and len(data) == layout.size
+            and data.startswith(LITTLE_ENDIAN)
+            and data.startswith(layout.block, STAMP_END)
+            and data.startswith(*layout.velocity_count)
+            and data.startswith(*layout.effort_count)
+        ):
+            return JointStateValues(
+                read_stamp(data, PAYLOAD_START),
+                layout.frame_id,
+                layout.names,
+                _view(data, *layout.position),
+                _view(data, *layout.velocity),
+                _view(data, *layout.effort),
+            )
+        return self._read(data)
+
+    def _read(self, data: bytes) -> JointStateValues:
+        """`decode` field by field through a reader; the layout is kept for the next message."""
         reader = CdrReader(data, TYPE_NAME)
         stamp = reader.stamp("header.stamp")
         frame_id = reader.string("header.frame_id")
-        return JointStateValues(
-            stamp,
+        names = self._names.read(reader, "name")
+        count_offsets, arrays = [], []
+        for what in ("position", "velocity", "effort"):
+            count_offsets.append(aligned(reader.offset, 4))
+            arrays.append(reader.float64s(what))
+        position_count, velocity_count, effort_count = ((data[at : at + 4], at) for at in count_offsets)
+        self._layout = _Layout(
+            len(data),
+            data[STAMP_END : position_count[1] + 4],
+            velocity_count,
+            effort_count,
             frame_id,
-            self._names.read(reader, "name"),
-            reader.float64s("position"),
-            reader.float64s("velocity"),
-            reader.float64s("effort"),
+            names,
+            *(
+                (aligned(at + 4, 8) if array.size else at + 4, array.size)
+                for at, array in zip(count_offsets, arrays, strict=True)
+            ),
         )
+        return JointStateValues(stamp, frame_id, names, *arrays)
 
 
 class JointStateEncoder:
