@@ -37,7 +37,10 @@ Modes:
   command.
 - lockstep: the sim owns time. It publishes `/clock` and the state at t_k, waits for one
   command, then steps to t_{k+1}. Until a command comes it repeats its last state every
-  `lockstep_resend_period` seconds of wall time, so late subscribers still get it.
+  `lockstep_resend_period` seconds of wall time, so late subscribers still get it, and a
+  controller whose answer was lost sends it again marked with t_k (ros_adapters.lockstep):
+  such a repeated answer is taken only at t_k, so a late first answer and its repeat never
+  make two steps (counted in /diagnostics: `repeated_commands_taken`, `_ignored`).
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, WrenchStampedEncoder, encode_clock
 from ros_adapters.codecs.float_array import CommandArrayDecoder
+from ros_adapters.lockstep import answered_state_ns
 from ros_adapters.messages import (
     MessageRejected,
     pose_reference,
@@ -117,6 +121,7 @@ class RobotSimNode(ConfiguredNode):
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
         self.internal_errors = InternalErrors(self)
         self.watchdog_trips = 0  # how many times the watchdog stopped the robot
+        self.repeats_taken = self.repeats_ignored = 0  # lockstep: repeated answers at their state, and late
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -220,7 +225,20 @@ class RobotSimNode(ConfiguredNode):
             self.sim.counters[interface].rejected += 1
             self._refuse(interface, str(error))
             return
+        if self.lockstep and not self._answers_this_state(data):
+            return
         self.on_command(interface, setter, values)
+
+    def _answers_this_state(self, data: bytes) -> bool:
+        """False for a repeated answer to an earlier state (its first answer was late and taken)."""
+        state_ns = answered_state_ns(data)
+        if state_ns is None:
+            return True
+        if state_ns == self.sim.time_ns:
+            self.repeats_taken += 1
+            return True
+        self.repeats_ignored += 1
+        return False
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         before = self.sim.interface, self.sim.holding
@@ -409,6 +427,8 @@ class RobotSimNode(ConfiguredNode):
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
             "watchdog_trips": self.watchdog_trips,
+            "repeated_commands_taken": self.repeats_taken,
+            "repeated_commands_ignored": self.repeats_ignored,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
             "world": self.parameter_values["world"],

@@ -1,0 +1,98 @@
+"""Lockstep recovers from a lost command and never steps twice on a late one.
+
+The sim steps once per command and repeats its state while none comes; the controller,
+hearing again a state it has answered, sends that answer again marked with the state's time
+(ros_adapters.lockstep). Before, it ignored the repeat: one lost command stopped the graph
+for good (measured: a command dropped at step 50 left the sim at step 50 for every one of 4
+runs). Here one command is lost, or held back in order until its repeat has come, and the
+run must still equal the core loop to the bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import test_graph_lockstep
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from test_codecs import assert_wire_equal
+from test_graph_lockstep import run_lockstep_graph
+
+from graph_tools.examples import EXAMPLES, run_in_core
+from robot_sim.node import RobotSimNode
+from ros_adapters.codecs import Float64MultiArrayEncoder
+from ros_adapters.lockstep import answered_state_ns, repeated_answer
+
+LOST_AT = 40  # the step whose command goes astray
+EXAMPLE = dataclasses.replace(
+    EXAMPLES["example1_saturated"],
+    cycles=120,
+    sim={**EXAMPLES["example1_saturated"].sim, "lockstep_resend_period": 0.05},
+)
+
+
+class LosesOneCommand(RobotSimNode):
+    """Never receives the first command sent for the state of step LOST_AT."""
+
+    lost = 0
+
+    def on_command_bytes(self, interface, setter, data):
+        if not self.lost and self.sim.steps == LOST_AT:
+            self.lost += 1
+            return
+        super().on_command_bytes(interface, setter, data)
+
+
+class DelaysOneCommand(RobotSimNode):
+    """Receives the command for step LOST_AT, and every one after it, only once a repeat of it
+    has come: a slow link that keeps the order."""
+
+    held: list | None = None
+
+    def on_command_bytes(self, interface, setter, data):
+        if self.held is None and self.sim.steps == LOST_AT:
+            self.held = []
+        if self.held is None or self.held is False:
+            super().on_command_bytes(interface, setter, data)
+            return
+        self.held.append((interface, setter, data))
+        if answered_state_ns(data) is not None:  # the repeat came: deliver all, in order
+            held, self.held = self.held, False
+            for command in held:
+                super().on_command_bytes(*command)
+
+
+@pytest.mark.parametrize("sim_class", [LosesOneCommand, DelaysOneCommand])
+def test_a_lost_or_late_command_leaves_the_run_equal_to_the_core_loop(graph, monkeypatch, sim_class):
+    monkeypatch.setattr(test_graph_lockstep, "RobotSimNode", sim_class)
+    expected = run_in_core(EXAMPLE)
+    positions, task_values, sim = run_lockstep_graph(graph, EXAMPLE)
+    np.testing.assert_array_equal(positions, expected.positions)  # no step lost, none taken twice
+    np.testing.assert_array_equal(task_values, expected.task_values)
+    controller = graph.nodes[2]
+    assert controller.repeated_answers >= 1
+    if sim_class is LosesOneCommand:
+        assert sim.lost == 1 and sim.repeats_taken == 1 and sim.repeats_ignored == controller.repeated_answers - 1
+    else:
+        assert sim.held is False and sim.repeats_taken == 0 and sim.repeats_ignored == controller.repeated_answers
+    print(
+        f"{sim_class.__name__}: {controller.repeated_answers} repeated answers, the sim took "
+        f"{sim.repeats_taken} and ignored {sim.repeats_ignored}; steps 0..{EXAMPLE.cycles} equal the core loop"
+    )
+
+
+def test_a_repeated_answer_is_a_float64_multi_array_marked_with_the_state_time():
+    values = np.array([0.5, -1.25, 0.0, np.pi, -0.0, 1e-300])
+    message = Float64MultiArray(data=values.tolist())
+    message.layout.dim = [MultiArrayDimension(label="state_ns=1290000000", size=6, stride=6)]
+    data = repeated_answer(values, 1_290_000_000)
+    assert_wire_equal(data, serialize_message(message), Float64MultiArray)  # rclpy's own bytes, padding aside
+    assert answered_state_ns(data) == 1_290_000_000
+    plain = serialize_message(Float64MultiArray(data=values.tolist()))  # ros2_control's command
+    assert answered_state_ns(plain) is None
+    for label in ("task_error", "state_ns=", "state_ns=12a", "state_ns"):
+        other = Float64MultiArrayEncoder.labelled(label, 6).encode(values)
+        assert answered_state_ns(other) is None, label
+    assert answered_state_ns(b"\x00\x01\x00\x00\x01") is None  # not a message: the command decoder refuses it
