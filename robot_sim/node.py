@@ -40,7 +40,9 @@ Modes:
   `lockstep_resend_period` seconds of wall time, so late subscribers still get it, and a
   controller whose answer was lost sends it again marked with t_k (ros_adapters.lockstep):
   such a repeated answer is taken only at t_k, so a late first answer and its repeat never
-  make two steps (counted in /diagnostics: `repeated_commands_taken`, `_ignored`).
+  make two steps (counted in /diagnostics: `repeated_commands_taken`, `_ignored`). Before
+  repeating, it takes any command still waiting in its subscriptions (one whose new-message
+  event was missed; `commands_found_waiting`).
 """
 
 from __future__ import annotations
@@ -97,18 +99,20 @@ class RobotSimNode(ConfiguredNode):
         self.command_decoder = CommandArrayDecoder(self.robot.nq)
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
+        self.command_subscriptions = []
         for topic, interface, setter in (
             ("velocity_commands", Interface.VELOCITY, self.sim.set_velocity_command),
             ("position_commands", Interface.POSITION, self.sim.set_position_command),
             ("effort_commands", Interface.EFFORT, self.sim.set_effort_command),
         ):
-            self.create_subscription(
+            subscription = self.create_subscription(
                 Float64MultiArray,
                 topic,
                 lambda data, i=interface, s=setter: self.on_command_bytes(i, s, data),
                 10,
                 raw=True,
             )
+            self.command_subscriptions.append(subscription)
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.create_subscription(WrenchStamped, "external_wrench", self.on_external_wrench, 10)
         self.last_push_rejection = ""
@@ -122,6 +126,7 @@ class RobotSimNode(ConfiguredNode):
         self.internal_errors = InternalErrors(self)
         self.watchdog_trips = 0  # how many times the watchdog stopped the robot
         self.repeats_taken = self.repeats_ignored = 0  # lockstep: repeated answers at their state, and late
+        self.commands_found_waiting = 0  # lockstep: commands taken by resend_if_idle, their event missed
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -348,8 +353,28 @@ class RobotSimNode(ConfiguredNode):
             )
 
     def resend_if_idle(self) -> None:
-        if time.monotonic() - self.last_publish_wall >= self.parameter_values["lockstep_resend_period"]:
+        if time.monotonic() - self.last_publish_wall < self.parameter_values["lockstep_resend_period"]:
+            return
+        steps = self.sim.steps
+        self._take_waiting_commands()
+        if self.sim.steps == steps:
             self.publish_state()
+
+    def _take_waiting_commands(self) -> None:
+        """Take, oldest first, the commands still waiting in the command subscriptions.
+
+        The EventsExecutor takes as many messages as the middleware's new-message event counts;
+        a command whose event is missed stays in the subscription, and in lockstep no later
+        command comes to bring it out. A message whose event is merely queued is taken here
+        once: the executor's take then finds nothing."""
+        for subscription in self.command_subscriptions:
+            while True:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    break
+                self.commands_found_waiting += 1
+                subscription.callback(taken[0])
 
     def publish_state(self) -> None:
         stamp_ns = self.sim.time_ns if self.lockstep else self.get_clock().now().nanoseconds
@@ -429,6 +454,7 @@ class RobotSimNode(ConfiguredNode):
             "watchdog_trips": self.watchdog_trips,
             "repeated_commands_taken": self.repeats_taken,
             "repeated_commands_ignored": self.repeats_ignored,
+            "commands_found_waiting": self.commands_found_waiting,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
             "world": self.parameter_values["world"],

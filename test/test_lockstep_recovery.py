@@ -1,11 +1,11 @@
-"""Lockstep recovers from a lost command and never steps twice on a late one.
+"""Lockstep recovers from a lost command or a missed event and never steps twice on a late command.
 
 The sim steps once per command and repeats its state while none comes; the controller,
 hearing again a state it has answered, sends that answer again marked with the state's time
 (ros_adapters.lockstep). Before, it ignored the repeat: one lost command stopped the graph
 for good (measured: a command dropped at step 50 left the sim at step 50 for every one of 4
-runs). Here one command is lost, or held back in order until its repeat has come, and the
-run must still equal the core loop to the bit.
+runs). Here one command is lost, or held back in order until its repeat has come, or every
+command arrives with no new-message event, and the run must still equal the core loop to the bit.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+import rclpy
 import test_graph_lockstep
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -62,6 +63,33 @@ class DelaysOneCommand(RobotSimNode):
             held, self.held = self.held, False
             for command in held:
                 super().on_command_bytes(*command)
+
+
+class HearsNoVelocityEvents(RobotSimNode):
+    """Its velocity_commands subscription belongs to a node no executor spins: every command
+    waits there with no new-message event, as one whose event the middleware miscounted."""
+
+    def create_subscription(self, message_type, topic, callback, qos, **kwargs):
+        if topic != "velocity_commands":
+            return super().create_subscription(message_type, topic, callback, qos, **kwargs)
+        self.unspun = rclpy.create_node("unspun", context=self.context)
+        return self.unspun.create_subscription(message_type, topic, callback, qos, **kwargs)
+
+    def destroy_node(self):
+        self.unspun.destroy_node()
+        super().destroy_node()
+
+
+def test_commands_whose_event_is_missed_are_taken_and_the_run_equals_the_core_loop(graph, monkeypatch):
+    """Before, the first such command stopped the graph for good (0 steps)."""
+    monkeypatch.setattr(test_graph_lockstep, "RobotSimNode", HearsNoVelocityEvents)
+    example = dataclasses.replace(EXAMPLE, cycles=30)  # one step per resend period
+    expected = run_in_core(example)
+    positions, task_values, sim = run_lockstep_graph(graph, example)
+    np.testing.assert_array_equal(positions, expected.positions)
+    np.testing.assert_array_equal(task_values, expected.task_values)
+    assert sim.commands_found_waiting >= example.cycles
+    print(f"{sim.commands_found_waiting} commands taken with no event; steps 0..{example.cycles} equal the core loop")
 
 
 @pytest.mark.parametrize("sim_class", [LosesOneCommand, DelaysOneCommand])
