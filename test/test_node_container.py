@@ -28,7 +28,12 @@ from ros_adapters.messages import time_ns
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTAINERS = ROOT / "config" / "containers"
-CYCLES = 1000  # the monitor in another process may hear the first states late (discovery): its tail is compared
+#: The monitor in another process hears the states from when discovery matches it with the container, 0.3 s
+#: to over 3 s in, when the graph may be thousands of steps on (4 runs here: first heard steps 0, 4236, 4659,
+#: 4843; a run that waited for the state of step 1000 timed out having heard up to step 91687); and, falling
+#: behind a graph of ~1500 steps/s, it misses some (the sim's publisher keeps 10: 81 of steps 4236..5316
+#: once). The first CYCLES states it hears are compared with a core run as long as they reach.
+CYCLES = 1000
 
 
 def lockstep_variant(shipped: Path, folder: Path) -> Path:
@@ -48,8 +53,6 @@ def lockstep_variant(shipped: Path, folder: Path) -> Path:
 def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(graph, tmp_path):
     """The shipped file's params files are keyed by bare node names, so its nodes stay in the root namespace."""
     path = lockstep_variant(CONTAINERS / "example1.yaml", tmp_path)
-    example = dataclasses.replace(EXAMPLES["example1_saturated"], cycles=CYCLES)
-    expected = run_in_core(example, enforce_limits=True)
     states: dict[int, np.ndarray] = {}
     monitor = graph.node("monitor")
     monitor.create_subscription(
@@ -66,9 +69,7 @@ def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(grap
     with running({"node_container": [str(path)]}, tmp_path) as processes:
         container = processes["node_container"]
         try:
-            graph.spin_until(
-                lambda: CYCLES * dt_ns in states or container.exited() is not None, 90, f"the state of step {CYCLES}"
-            )
+            graph.spin_until(lambda: len(states) >= CYCLES or container.exited() is not None, 90, f"{CYCLES} states")
         except AssertionError as stalled:
             last = max(states, default=-dt_ns) // dt_ns
             reports = "; ".join(f"{name}: {values}" for name, values in diagnostics.items())
@@ -77,12 +78,11 @@ def test_example1_in_one_container_equals_the_core_loop_and_sigint_stops_it(grap
         container.popen.send_signal(signal.SIGINT)
         code = container.popen.wait(timeout=10)
     assert code == 0, logs(tmp_path)
-    heard = sorted(k // dt_ns for k in states if k <= CYCLES * dt_ns)
-    contiguous = heard[-1] - heard[0] + 1 == len(heard)
-    assert contiguous and len(heard) >= CYCLES // 3, f"states heard: {len(heard)}, steps {heard[0]}..{heard[-1]}"
+    heard = sorted(k // dt_ns for k in states)[:CYCLES]
+    expected = run_in_core(dataclasses.replace(EXAMPLES["example1_saturated"], cycles=heard[-1]), enforce_limits=True)
     np.testing.assert_array_equal(np.array([states[k * dt_ns] for k in heard]), expected.positions[heard])
     assert np.max(np.abs(expected.task_values[-1])) < 1e-3  # converged, so the container run did too
-    print(f"container, lockstep Example 1: steps {heard[0]}..{heard[-1]} equal the core loop to the bit")
+    print(f"container, lockstep Example 1: {len(heard)} states of steps {heard[0]}..{heard[-1]} equal the core loop")
 
 
 @pytest.mark.process
