@@ -37,7 +37,12 @@ Modes:
   command.
 - lockstep: the sim owns time. It publishes `/clock` and the state at t_k, waits for one
   command, then steps to t_{k+1}. Until a command comes it repeats its last state every
-  `lockstep_resend_period` seconds of wall time, so late subscribers still get it.
+  `lockstep_resend_period` seconds of wall time, so late subscribers still get it, and a
+  controller whose answer was lost sends it again marked with t_k (ros_adapters.lockstep):
+  such a repeated answer is taken only at t_k, so a late first answer and its repeat never
+  make two steps (counted in /diagnostics: `repeated_commands_taken`, `_ignored`). Before
+  repeating, it takes any command still waiting in its subscriptions (one whose new-message
+  event was missed; `commands_found_waiting`).
 """
 
 from __future__ import annotations
@@ -67,6 +72,7 @@ from robot_sim.parameters import PARAMETERS, SCHEMA
 from robot_sim.transforms import LinkPair, link_pairs, relative_placements
 from ros_adapters.codecs import CodecError, JointStateEncoder, Stamp, WrenchStampedEncoder, encode_clock
 from ros_adapters.codecs.float_array import CommandArrayDecoder
+from ros_adapters.lockstep import answered_state_ns
 from ros_adapters.messages import (
     MessageRejected,
     pose_reference,
@@ -93,18 +99,20 @@ class RobotSimNode(ConfiguredNode):
         self.command_decoder = CommandArrayDecoder(self.robot.nq)
         self.description_publisher = self.create_publisher(String, "robot_description", LATCHED)
         self.description_publisher.publish(String(data=self.robot.urdf))
+        self.command_subscriptions = []
         for topic, interface, setter in (
             ("velocity_commands", Interface.VELOCITY, self.sim.set_velocity_command),
             ("position_commands", Interface.POSITION, self.sim.set_position_command),
             ("effort_commands", Interface.EFFORT, self.sim.set_effort_command),
         ):
-            self.create_subscription(
+            subscription = self.create_subscription(
                 Float64MultiArray,
                 topic,
                 lambda data, i=interface, s=setter: self.on_command_bytes(i, s, data),
                 10,
                 raw=True,
             )
+            self.command_subscriptions.append(subscription)
         self.create_subscription(PoseStamped, "pose_command", self.on_pose_command, 10)
         self.create_subscription(WrenchStamped, "external_wrench", self.on_external_wrench, 10)
         self.last_push_rejection = ""
@@ -117,6 +125,8 @@ class RobotSimNode(ConfiguredNode):
         self.debug_steps = self.get_logger().is_enabled_for(LoggingSeverity.DEBUG)
         self.internal_errors = InternalErrors(self)
         self.watchdog_trips = 0  # how many times the watchdog stopped the robot
+        self.repeats_taken = self.repeats_ignored = 0  # lockstep: repeated answers at their state, and late
+        self.commands_found_waiting = 0  # lockstep: commands taken by resend_if_idle, their event missed
         self.last_command_wall = -float("inf")
         self.last_publish_wall = time.monotonic()
         if not values["enforce_joint_limits"]:
@@ -220,7 +230,20 @@ class RobotSimNode(ConfiguredNode):
             self.sim.counters[interface].rejected += 1
             self._refuse(interface, str(error))
             return
+        if self.lockstep and not self._answers_this_state(data):
+            return
         self.on_command(interface, setter, values)
+
+    def _answers_this_state(self, data: bytes) -> bool:
+        """False for a repeated answer to an earlier state (its first answer was late and taken)."""
+        state_ns = answered_state_ns(data)
+        if state_ns is None:
+            return True
+        if state_ns == self.sim.time_ns:
+            self.repeats_taken += 1
+            return True
+        self.repeats_ignored += 1
+        return False
 
     def on_command(self, interface: Interface, setter: Callable[[object], None], values: object) -> None:
         before = self.sim.interface, self.sim.holding
@@ -330,8 +353,28 @@ class RobotSimNode(ConfiguredNode):
             )
 
     def resend_if_idle(self) -> None:
-        if time.monotonic() - self.last_publish_wall >= self.parameter_values["lockstep_resend_period"]:
+        if time.monotonic() - self.last_publish_wall < self.parameter_values["lockstep_resend_period"]:
+            return
+        steps = self.sim.steps
+        self._take_waiting_commands()
+        if self.sim.steps == steps:
             self.publish_state()
+
+    def _take_waiting_commands(self) -> None:
+        """Take, oldest first, the commands still waiting in the command subscriptions.
+
+        The EventsExecutor takes as many messages as the middleware's new-message event counts;
+        a command whose event is missed stays in the subscription, and in lockstep no later
+        command comes to bring it out. A message whose event is merely queued is taken here
+        once: the executor's take then finds nothing."""
+        for subscription in self.command_subscriptions:
+            while True:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    break
+                self.commands_found_waiting += 1
+                subscription.callback(taken[0])
 
     def publish_state(self) -> None:
         stamp_ns = self.sim.time_ns if self.lockstep else self.get_clock().now().nanoseconds
@@ -409,6 +452,9 @@ class RobotSimNode(ConfiguredNode):
             "last_rejection": self.last_rejection,
             "watchdog_tripped": self.sim.holding,
             "watchdog_trips": self.watchdog_trips,
+            "repeated_commands_taken": self.repeats_taken,
+            "repeated_commands_ignored": self.repeats_ignored,
+            "commands_found_waiting": self.commands_found_waiting,
             "joint_limits_enforced": self.sim.enforce_limits,
             "lower_level_control": self.sim.drives is not None,
             "world": self.parameter_values["world"],
