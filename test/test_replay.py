@@ -61,7 +61,7 @@ def recorded(tmp_path_factory):
         graph.executor.remove_node(circle)
         graph.spin_until(
             lambda: (
-                recorder.recorded("velocity_commands") == controller.cycles
+                recorder.recorded("velocity_commands") == controller.cycles + controller.repeated_answers
                 and recorder.recorded("reference") == circle.published
             ),
             10,
@@ -77,11 +77,8 @@ def recorded(tmp_path_factory):
         if message.topic == "/joint_states":
             state = deserialize_message(message.data, JointState)
             positions.setdefault(time_ns(state.header.stamp), np.array(state.position))
-    commands = [
-        np.array(deserialize_message(m.data, Float64MultiArray).data)
-        for m in messages
-        if m.topic == "/velocity_commands"
-    ]
+    answers = [deserialize_message(m.data, Float64MultiArray) for m in messages if m.topic == "/velocity_commands"]
+    commands = [np.array(answer.data) for answer in answers if not answer.layout.dim]  # not the marked repeats
     references = [m for m in messages if m.topic == "/reference"]
     print(f"recorded {steps} steps in {seconds:.2f} s: {len(messages)} messages, {len(references)} references")
     assert sorted(positions) == [k * dt_ns for k in range(steps + 1)]  # every state, q_0 to q_N
@@ -141,10 +138,13 @@ def test_replayed_references_drive_a_fresh_sim_to_the_same_states(graph, recorde
 
 def test_replayed_states_drive_a_fresh_controller_to_the_same_commands(graph, recorded):
     commands: list[np.ndarray] = []
+    repeats: list[np.ndarray] = []  # answers sent again to the bag's repeated states, marked (ros_adapters.lockstep)
+
+    def on_command(message: Float64MultiArray) -> None:
+        (repeats if message.layout.dim else commands).append(np.array(message.data))
+
     monitor = graph.node("monitor")
-    monitor.create_subscription(
-        Float64MultiArray, "velocity_commands", lambda m: commands.append(np.array(m.data)), 1000
-    )
+    monitor.create_subscription(Float64MultiArray, "velocity_commands", on_command, 1000)
     controller = graph.add(KinematicControllerNode, use_sim_time=True, **EXAMPLE.controller)
     references = graph.add(BagPlayer, bag=str(recorded["bag"]), topics=["reference"], autoplay=False)
     states = graph.add(BagPlayer, bag=str(recorded["bag"]), topics=["joint_states", "/clock"], autoplay=False)
@@ -159,9 +159,12 @@ def test_replayed_states_drive_a_fresh_controller_to_the_same_commands(graph, re
             if message.topic == "/joint_states" and (stamp := state_stamp(message)) in times:
                 answered.add(stamp)
         graph.spin_until(lambda: controller.cycles == len(answered), 10, f"{len(answered)} commands")
-    graph.spin_until(lambda: len(commands) == controller.cycles, 10, "every command")
+    graph.spin_until(
+        lambda: len(commands) == controller.cycles and len(repeats) == controller.repeated_answers, 10, "every command"
+    )
     print(
-        f"replayed {states.published} states and clocks: {len(commands)} commands in {time.monotonic() - start:.2f} s"
+        f"replayed {states.published} states and clocks: {len(commands)} commands ({len(repeats)} repeated answers) "
+        f"in {time.monotonic() - start:.2f} s"
     )
     expected = recorded["commands"]
     # the recorded controller was stopped before it answered the last state; this one answers it
