@@ -1,5 +1,6 @@
-"""Lemniscate, Waypoints and JointTrajectory: derivatives against finite differences of sample(t),
-continuity and exact hits at the waypoints, the hold after the end, refusal of bad input."""
+"""Circle, Lemniscate, Waypoints and JointTrajectory: derivatives against finite differences of sample(t),
+the planar curves against their vector formulas to the bit, continuity and exact hits at the waypoints,
+the hold after the end, refusal of bad input."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from control_core.references.joint_reference import JointReference
-from control_core.references.trajectories import JointTrajectory, Lemniscate, Waypoints, minimum_jerk
+from control_core.references.trajectories import PLANES, Circle, JointTrajectory, Lemniscate, Waypoints, minimum_jerk
 
 STEP = 1e-6
 SEEDS = range(5)
@@ -113,6 +114,63 @@ def test_lemniscate_is_gerono_with_exact_derivatives(plane):
     assert_pose_derivatives_match(lemniscate, times, atol=1e-8)
     np.testing.assert_allclose(Lemniscate(center, size, 1.0).sample(0.0).position, center)
     np.testing.assert_allclose(lemniscate.sample(0.0).position, lemniscate.sample(4.0).position, atol=1e-15)
+
+
+def circle_formula(center, radius, w, phi, e1, e2, t):
+    """s_d, ds_d/dt, d2s_d/dt2 of Circle's docstring, as numpy vectors."""
+    angle = w * t + phi
+    cos, sin = np.cos(angle), np.sin(angle)
+    return (
+        center + radius * (cos * e1 + sin * e2),
+        radius * w * (-sin * e1 + cos * e2),
+        -radius * w * w * (cos * e1 + sin * e2),
+    )
+
+
+def lemniscate_formula(center, a, w, phi, e1, e2, t):
+    """s_d, ds_d/dt, d2s_d/dt2 of Lemniscate's docstring, as numpy vectors."""
+    theta = w * t + phi
+    return (
+        center + a * np.sin(theta) * e1 + 0.5 * a * np.sin(2.0 * theta) * e2,
+        a * w * (np.cos(theta) * e1 + np.cos(2.0 * theta) * e2),
+        -a * w * w * (np.sin(theta) * e1 + 2.0 * np.sin(2.0 * theta) * e2),
+    )
+
+
+@pytest.mark.parametrize("plane", PLANES)
+def test_planar_curves_are_their_vector_formulas_to_the_bit(plane):
+    """sample(t) computes per component in floats; it must give the vector formula's very bits
+    (signed zeros too: the lockstep graph is compared to the core loop to the bit)."""
+    e1, e2 = np.eye(3)["xyz".index(plane[0])], np.eye(3)["xyz".index(plane[1])]
+    center = np.array([0.1, -0.0, 0.6])
+    times = [0.0, -0.0, 1e-9, *np.linspace(-50.0, 50.0, 401)]
+    for w, phi in ((np.pi / 2, 0.0), (-2.0 * np.pi / 3, 1.3), (0.0, -0.0)):
+        curves = (
+            (Circle(0.2, center, w, plane, phase=phi), circle_formula),
+            (Lemniscate(center, 0.2, w, plane, phase=phi), lemniscate_formula),
+        )
+        for curve, formula in curves:
+            for t in times:
+                sample = curve.sample(t)
+                expected = formula(center, 0.2, w, phi, e1, e2, t)
+                for name, value, exact in zip(
+                    ("position", "linear velocity", "linear acceleration"),
+                    (sample.position, sample.linear_velocity, sample.linear_acceleration),
+                    expected,
+                    strict=True,
+                ):
+                    assert value.dtype == np.float64 and value.tobytes() == exact.tobytes(), (
+                        f"{curve!r} {name} at t = {t}: {value.tolist()}, the formula gives {exact.tolist()}"
+                    )
+                assert not sample.angular_velocity.any() and not sample.angular_acceleration.any()
+
+
+@pytest.mark.parametrize("plane", ["xz", "yz"])
+def test_circle_derivatives_equal_finite_differences(plane):
+    circle = Circle(0.2, [0.0, 0.6, 0.6], np.pi / 2, plane, phase=0.4)
+    for t in np.linspace(0.0, 4.0, 41):
+        assert np.linalg.norm(circle.sample(t).position - circle.center) == pytest.approx(0.2, abs=1e-15)
+    assert_pose_derivatives_match(circle, np.linspace(0.0, 4.0, 41), atol=1e-8)
 
 
 def test_lemniscate_refuses_bad_parameters():

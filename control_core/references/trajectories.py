@@ -14,6 +14,9 @@ from control_core.references.joint_reference import JointReference
 from control_core.references.pose_reference import PoseReference
 
 PLANES = ("xy", "yz", "zx", "xz", "yx", "zy")
+#: The zero twist of the planar curves' constant orientation, shared by every sample (read-only).
+_ZERO = np.zeros(3)
+_ZERO.setflags(write=False)
 
 
 class Trajectory(ABC):
@@ -88,21 +91,28 @@ class Circle(Trajectory):
         if not np.isfinite(angular_speed) or not np.isfinite(phase):
             raise ValueError("angular_speed and phase must be finite")
         self.radius = float(radius)
-        self.center = np.array(center, dtype=float)
+        self.center = _read_only(np.array(center, dtype=float))
+        self._center, self._axes = _components(self.center, self._e1, self._e2)
         self.angular_speed = float(angular_speed)
         self.phase = float(phase)
         self.plane = plane
         self.rotation = rotation_with_z_along([0.0, 1.0, 0.0]) if rotation is None else np.array(rotation)
 
     def sample(self, t: float) -> PoseReference:
+        # Per component in Python floats: the same operations in the same order as the vector
+        # formula (so the same bits, signed zeros included) at a fraction of numpy's per-call cost.
         angle = self.angular_speed * t + self.phase
-        cos, sin = np.cos(angle), np.sin(angle)
+        cos, sin = float(np.cos(angle)), float(np.sin(angle))
         radius, speed = self.radius, self.radius * self.angular_speed
+        acceleration = -speed * self.angular_speed
+        radial = [cos * a + sin * b for a, b in self._axes]  # cos e_1 + sin e_2
         return PoseReference(
-            position=self.center + radius * (cos * self._e1 + sin * self._e2),
+            position=np.array([c + radius * u for c, u in zip(self._center, radial, strict=True)]),
             rotation=self.rotation,
-            linear_velocity=speed * (-sin * self._e1 + cos * self._e2),
-            linear_acceleration=-speed * self.angular_speed * (cos * self._e1 + sin * self._e2),
+            linear_velocity=np.array([speed * (-sin * a + cos * b) for a, b in self._axes]),
+            linear_acceleration=np.array([acceleration * u for u in radial]),
+            angular_velocity=_ZERO,
+            angular_acceleration=_ZERO,
         )
 
     def __repr__(self) -> str:
@@ -149,6 +159,7 @@ class Lemniscate(Trajectory):
         if not np.isfinite(angular_speed) or not np.isfinite(phase):
             raise ValueError("angular_speed and phase must be finite")
         self.center = _vector("center", center, 3)
+        self._center, self._axes = _components(self.center, self._e1, self._e2)
         self.size = float(size)
         self.angular_speed = float(angular_speed)
         self.phase = float(phase)
@@ -156,16 +167,22 @@ class Lemniscate(Trajectory):
         self.rotation = rotation_with_z_along([0.0, 1.0, 0.0]) if rotation is None else _rotation("rotation", rotation)
 
     def sample(self, t: float) -> PoseReference:
+        # Per component in Python floats, the vector formula's operations in its order (as Circle).
         angle = self.angular_speed * t + self.phase
-        sin, cos = np.sin(angle), np.cos(angle)
-        sin2, cos2 = np.sin(2.0 * angle), np.cos(2.0 * angle)
+        sin, cos = float(np.sin(angle)), float(np.cos(angle))
+        sin2, cos2 = float(np.sin(2.0 * angle)), float(np.cos(2.0 * angle))
         a, w = self.size, self.angular_speed
-        e1, e2 = self._e1, self._e2
+        along_1, along_2 = a * sin, 0.5 * a * sin2
+        speed, acceleration = a * w, -a * w * w
         return PoseReference(
-            position=self.center + a * sin * e1 + 0.5 * a * sin2 * e2,
+            position=np.array(
+                [c + along_1 * e1 + along_2 * e2 for c, (e1, e2) in zip(self._center, self._axes, strict=True)]
+            ),
             rotation=self.rotation,
-            linear_velocity=a * w * (cos * e1 + cos2 * e2),
-            linear_acceleration=-a * w * w * (sin * e1 + 2.0 * sin2 * e2),
+            linear_velocity=np.array([speed * (cos * e1 + cos2 * e2) for e1, e2 in self._axes]),
+            linear_acceleration=np.array([acceleration * (sin * e1 + 2.0 * sin2 * e2) for e1, e2 in self._axes]),
+            angular_velocity=_ZERO,
+            angular_acceleration=_ZERO,
         )
 
     def __repr__(self) -> str:
@@ -338,6 +355,13 @@ def _plane_axes(plane: str) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"plane must be one of {', '.join(PLANES)}, got '{plane}'")
     identity = np.eye(3)
     return identity["xyz".index(plane[0])], identity["xyz".index(plane[1])]
+
+
+def _components(
+    center: np.ndarray, e1: np.ndarray, e2: np.ndarray
+) -> tuple[tuple[float, ...], tuple[tuple[float, float], ...]]:
+    """c and the plane's axes as Python floats per world component: (c_i), ((e1_i, e2_i))."""
+    return tuple(center.tolist()), tuple(zip(e1.tolist(), e2.tolist(), strict=True))
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
