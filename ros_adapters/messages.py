@@ -27,6 +27,7 @@ from control_core.references.joint_reference import JointReference
 from control_core.references.pose_reference import PoseReference
 from control_core.time import nanoseconds
 from ros_adapters.codecs import JointPoint, MultiDOFPoint, Stamp
+from ros_adapters.codecs.cdr import FLOAT64
 from ros_adapters.codecs.trajectories import TRANSFORM_WIDTH, TWIST_WIDTH
 
 #: How far from 1 a quaternion's norm may be before it is refused rather than normalized.
@@ -148,24 +149,24 @@ class ReferencePointValues:
 
     def __init__(self) -> None:
         self._rotation = b""
-        self._quaternion = np.zeros(4)
+        self._quaternion = b""
 
     def __call__(self, reference: PoseReference) -> bytes:
         rotation = np.ascontiguousarray(reference.rotation, dtype=float).tobytes()
         if rotation != self._rotation:
-            self._quaternion = np.array(_quaternion_coefficients(reference.rotation))
+            self._quaternion = np.array(_quaternion_coefficients(reference.rotation), dtype=FLOAT64).tobytes()
             self._rotation = rotation
-        return np.concatenate(
+        # each part's own bytes joined: a third cheaper than concatenating the six arrays first
+        return b"".join(
             (
-                reference.position,
+                np.asarray(reference.position, FLOAT64).tobytes(),
                 self._quaternion,
-                reference.linear_velocity,
-                reference.angular_velocity,
-                reference.linear_acceleration,
-                reference.angular_acceleration,
-            ),
-            dtype=np.float64,
-        ).tobytes()
+                np.asarray(reference.linear_velocity, FLOAT64).tobytes(),
+                np.asarray(reference.angular_velocity, FLOAT64).tobytes(),
+                np.asarray(reference.linear_acceleration, FLOAT64).tobytes(),
+                np.asarray(reference.angular_acceleration, FLOAT64).tobytes(),
+            )
+        )
 
 
 def duration_msg(ns: int) -> Duration:

@@ -38,10 +38,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from control_core.references.pose_reference import PoseReference
 from control_core.references.trajectories import Trajectory, rotation_with_z_along
 from control_core.time import seconds
-from ros_adapters.codecs import CodecError, Stamp, TrajectoryEncoder, TrajectoryLayout, decode_clock
+from ros_adapters.codecs import CodecError, Stamp, TrajectoryEncoder, TrajectoryLayout, decode_clock_ns
 from ros_adapters.codecs.trajectories import MultiDOFPointsEncoder
 from ros_adapters.messages import ReferencePointValues
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, wire_bytes
+from ros_adapters.sim_time import SimTime
 from task_publishers.parameters import COMMON_PARAMETERS
 
 
@@ -99,14 +100,16 @@ class ReferencePublisherNode(ConfiguredNode):
         self.published = 0
         self.last_tick_ns: int | None = None
         self.tick_period_ns: int | None = None  # the spacing of the last two distinct /clock ticks
-        self.covered: frozenset[int] = frozenset()  # the tick times the last message carried
+        self.covered = range(0)  # the tick times the last message carried (evenly spaced)
         self.covered_trajectory: Trajectory | None = None  # the trajectory it carried them of
         self._encoder: TrajectoryEncoder | None = None
         self._encoder_header: tuple[TrajectoryLayout, tuple[str, ...], str] | None = None
         self._points_encoder: MultiDOFPointsEncoder | None = None
         self._points_header: tuple[tuple[str, ...], str] | None = None
         self._point_values = ReferencePointValues()
+        self.sim_time: SimTime | None = None
         if self.get_parameter("use_sim_time").value:
+            self.sim_time = SimTime(self)  # the ticks taken once: this subscription sets the node's time too
             self.create_subscription(Clock, "/clock", self.on_clock, 10, raw=True)
         else:
             self.create_timer(1.0 / self.parameter_values["publish_rate"], self.on_timer)
@@ -114,10 +117,12 @@ class ReferencePublisherNode(ConfiguredNode):
 
     def on_clock(self, message: bytes | Clock) -> None:
         try:
-            stamp_ns = decode_clock(wire_bytes(message)).ns
+            stamp_ns = decode_clock_ns(wire_bytes(message))
         except CodecError as error:
             self.refuse_input("/clock", str(error))
             return
+        if self.sim_time is not None:
+            self.sim_time.set(stamp_ns)
         previous, self.last_tick_ns = self.last_tick_ns, stamp_ns
         if previous is not None and stamp_ns > previous:
             self.tick_period_ns = stamp_ns - previous
@@ -136,10 +141,10 @@ class ReferencePublisherNode(ConfiguredNode):
         if self.origin_ns is None:
             self.origin_ns = stamp_ns
         period = self.tick_period_ns
-        offsets = [k * period for k in range(points)] if period and points > 1 else [0]
-        samples = [(offset, self.trajectory.sample(seconds(stamp_ns + offset - self.origin_ns))) for offset in offsets]
-        self.publisher.publish(self.encode(samples, stamp_ns))
-        self.covered = frozenset(stamp_ns + offset for offset in offsets)
+        offsets = range(0, points * period, period) if period and points > 1 else range(1)
+        sample, start = self.trajectory.sample, stamp_ns - self.origin_ns
+        self.publisher.publish(self.encode([(offset, sample(seconds(start + offset))) for offset in offsets], stamp_ns))
+        self.covered = range(stamp_ns, stamp_ns + offsets[-1] + 1, offsets.step)
         self.covered_trajectory = self.trajectory
         self.published += 1
 

@@ -13,6 +13,7 @@ with that byte flipped, gives the same message (the byte is padding by rclpy's o
 from __future__ import annotations
 
 import array
+import re
 import struct
 from collections.abc import Callable
 from typing import Any, NamedTuple
@@ -50,6 +51,7 @@ from ros_adapters.codecs import (
     TrajectoryEncoder,
     WrenchStampedEncoder,
     decode_clock,
+    decode_clock_ns,
     decode_float64_multi_array,
     decode_wrench_stamped,
     encode_clock,
@@ -415,6 +417,18 @@ def test_an_encoder_follows_array_lengths_that_change() -> None:
     for position, velocity in [([1.0, 2.0], [3.0, 4.0]), ([5.0, 6.0], []), ([7.0, 8.0], [9.0, 10.0])]:
         message = deserialize_message(encoder.encode(Stamp(1, 2), position, velocity, []), JointState)
         assert (list(message.position), list(message.velocity), list(message.effort)) == (position, velocity, [])
+
+
+@settings(max_examples=100, deadline=None)
+@given(clocks)
+def test_a_clock_read_as_nanoseconds_is_its_time(message: Clock) -> None:
+    data = serialize_message(message)
+    assert decode_clock_ns(data) == message.clock.sec * 1_000_000_000 + message.clock.nanosec
+    for length in range(len(data)):  # not a Clock: refused with the reason decode_clock gives
+        with pytest.raises(CodecError) as reason:
+            decode_clock(data[:length])
+        with pytest.raises(CodecError, match=re.escape(str(reason.value))):
+            decode_clock_ns(data[:length])
 
 
 # ---------------------------------------------------------------- malformed bytes: one named error, never a crash

@@ -177,3 +177,22 @@ def test_the_publishers_bytes_are_the_bytes_of_the_messages_the_old_path_built(g
     samples = [(k * 10_000_000, joint.trajectory.sample(0.3 + 0.01 * k)) for k in range(4)]
     reference = joint_reference_points_message(samples, 7_000_000_001, KR5.joint_names)
     assert_wire_equal(joint.encode(samples, 7_000_000_001), serialize_message(reference), JointTrajectory)
+
+
+def test_a_publisher_on_sim_time_takes_each_clock_tick_once_and_its_clock_follows_them(graph):
+    """rclpy's TimeSource subscription is gone: the publisher's own raw one sets the node's time."""
+    node = graph.add(CirclePublisherNode, use_sim_time=True, **EXAMPLES["example2_linear"].publisher_parameters)
+    clock_subscriptions = [s for s in node.subscriptions if s.topic_name == "/clock"]
+    assert len(clock_subscriptions) == 1 and clock_subscriptions[0].raw
+    sent = BytesRecorder()
+    node.publisher = sent
+    sim = graph.node("clock_source")
+    clock = sim.create_publisher(Clock, "/clock", 10)
+    graph.spin_until(lambda: clock.get_subscription_count() == 1, 10.0, "the publisher's one /clock subscription")
+    for stamp_ns in (1_230_000_000, 2**31 * 1_000_000_000 - 1):  # the last: the largest stamp a Clock carries
+        clock.publish(Clock(clock=time_msg(stamp_ns)))
+        graph.spin_until(lambda s=stamp_ns: node.last_tick_ns == s, 10.0, f"the tick at {stamp_ns} ns")
+        assert node.get_clock().now().nanoseconds == stamp_ns
+    node.on_clock(b"\x00\x01\x00\x00\x01")  # refused: the time stays where the last tick set it
+    assert node.get_clock().now().nanoseconds == stamp_ns and node.rejected["/clock"] == 1
+    assert len(sent.sent) == 2

@@ -7,7 +7,7 @@ of the same message (test/test_codecs.py), so a user's own rclpy node sees no di
 """
 
 from ros_adapters.codecs.cdr import CodecError, Stamp
-from ros_adapters.codecs.clock import decode_clock, encode_clock
+from ros_adapters.codecs.clock import decode_clock, decode_clock_ns, encode_clock
 from ros_adapters.codecs.float_array import (
     Dimension,
     Float64MultiArrayEncoder,
@@ -49,6 +49,7 @@ __all__ = [
     "WrenchStampedEncoder",
     "WrenchStampedValues",
     "decode_clock",
+    "decode_clock_ns",
     "decode_float64_multi_array",
     "decode_wrench_stamped",
     "encode_clock",

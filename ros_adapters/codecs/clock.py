@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import struct
 
+from control_core.time import nanoseconds
 from ros_adapters.codecs.cdr import ENCAPSULATION, CdrReader, CodecError, Stamp
 
 TYPE_NAME = "rosgraph_msgs/Clock"
@@ -20,6 +21,14 @@ def decode_clock(data: bytes) -> Stamp:
     if len(data) >= _CLOCK.size and data.startswith(_LITTLE_ENDIAN):
         return Stamp._make(_CLOCK_TIME.unpack_from(data))
     return CdrReader(data, TYPE_NAME).stamp("clock")
+
+
+def decode_clock_ns(data: bytes) -> int:
+    """The clock's time [ns] (`decode_clock(data).ns`, in one unpack for a well-formed Clock)."""
+    if len(data) >= _CLOCK.size and data.startswith(_LITTLE_ENDIAN):
+        sec, nanosec = _CLOCK_TIME.unpack_from(data)
+        return nanoseconds(sec, nanosec)
+    return CdrReader(data, TYPE_NAME).stamp("clock").ns
 
 
 def encode_clock(stamp: Stamp) -> bytes:
