@@ -45,8 +45,7 @@ class Stamp(NamedTuple):
     @classmethod
     def from_ns(cls, ns: int) -> Stamp:
         """The stamp of ns nanoseconds (nanosec in [0, 1e9), as rclpy's Time.to_msg gives it)."""
-        sec, nanosec = divmod(ns, _NANOSECONDS_PER_SECOND)
-        return cls(sec, nanosec)
+        return tuple.__new__(cls, divmod(ns, _NANOSECONDS_PER_SECOND))  # cls(sec, nanosec) without its Python __new__
 
     @property
     def ns(self) -> int:
