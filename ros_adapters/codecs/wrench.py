@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import CdrReader, CdrWriter, Stamp
+from ros_adapters.codecs.cdr import FLOAT64, CdrReader, CdrWriter, CodecError, Stamp, stamp_bytes
 
 TYPE_NAME = "geometry_msgs/WrenchStamped"
 #: force (x, y, z) then torque (x, y, z).
@@ -34,21 +34,24 @@ def decode_wrench_stamped(data: bytes) -> WrenchStampedValues:
 
 
 class WrenchStampedEncoder:
-    """Encodes WrenchStampeds of one frame into a preallocated buffer.
+    """Encodes WrenchStampeds of one frame from bytes laid out once.
 
-    The header's frame_id is encoded once; each `encode` writes the stamp and the six values in place.
+    The header's frame_id and the padding before the six values are encoded once; each
+    `encode` joins them with the stamp's and the values' own bytes.
     """
 
     def __init__(self, frame_id: str) -> None:
         self.frame_id = frame_id
         writer = CdrWriter(TYPE_NAME)
-        self._stamp_offset = writer.stamp(Stamp(0, 0))
+        stamp_offset = writer.stamp(Stamp(0, 0))
         writer.string(frame_id)
-        self._wrench = writer.float64_view(writer.float64_array(WRENCH_SIZE), WRENCH_SIZE)
-        self._writer = writer
+        wrench_offset = writer.float64_array(WRENCH_SIZE)
+        template = bytes(writer.buffer)
+        self._header, self._frame = template[:stamp_offset], template[stamp_offset + 8 : wrench_offset]
 
     def encode(self, stamp: Stamp, wrench: np.ndarray) -> bytes:
         """The bytes of [f; mu] (6,) [N, N m] at `stamp` (CodecError for a stamp out of range)."""
-        self._writer.stamp_at(self._stamp_offset, stamp, "header.stamp")
-        self._wrench[:] = wrench
-        return bytes(self._writer.buffer)
+        values = np.asarray(wrench, FLOAT64)
+        if values.shape != (WRENCH_SIZE,):
+            raise CodecError(f"{TYPE_NAME}: the wrench must be {WRENCH_SIZE} values, not shape {values.shape}")
+        return b"".join((self._header, stamp_bytes(stamp, TYPE_NAME, "header.stamp"), self._frame, values.tobytes()))
