@@ -4,7 +4,11 @@ below `switch_threshold`, then the LQR.
 
 Takes `joint_states` (q, qd), publishes `effort_commands` tau = S_a (u* - K (x - x*)), one
 command per state: at the sim's rate, and in lockstep (use_sim_time) exactly once per state, so
-the graph computes what the core loop (`control_core.joint_loop.run_effort_loop`) computes.
+the graph computes what the core loop (`control_core.joint_loop.run_effort_loop`) computes. The
+sim repeating a state it has answered has not taken the answer (lost, refused or late): the same
+torques go again, marked with the state's time (ros_adapters.lockstep.CommandPublisher, as
+kinematic_controller and joint_trajectory_controller do), which the sim takes only at that
+state; /diagnostics counts them (`repeated_answers`).
 K and S come from the linearization at the equilibrium (`equilibrium`, Q, R); a live change of
 them is checked whole (Q, R definite, (A, B) stabilizable, the equilibrium holdable with the
 actuated joints) and refused with the reason, the running regulator kept.
@@ -25,7 +29,8 @@ from control_core.control.swing_up import BALANCE, SpongSwingUp
 from control_core.model.dynamics import RigidBodyDynamics
 from joint_controllers.parameters import PARAMETERS, SCHEMA, UPRIGHT
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, float_array, time_ns
+from ros_adapters.lockstep import CommandPublisher
+from ros_adapters.messages import MessageRejected, time_ns
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, load_robot, run_node
 
 
@@ -38,9 +43,8 @@ class LqrControllerNode(ConfiguredNode):
         self.rejected_states = 0
         self.internal_errors = 0
         self.last_rejection = ""
-        self.last_answered_ns: int | None = None
         self.last_cost: float | None = None
-        self.command_publisher = self.create_publisher(Float64MultiArray, "effort_commands", 10)
+        self.command_publisher = CommandPublisher(self.create_publisher(Float64MultiArray, "effort_commands", 10))
         # In lockstep every state is one step, answered once; in wall time only the newest matters.
         self.create_subscription(JointState, "joint_states", self.on_joint_states, 10 if self.exact_sync else 1)
         self.diagnostics = Diagnostics(self, self.report)
@@ -82,8 +86,8 @@ class LqrControllerNode(ConfiguredNode):
             self.refusal_warnings.warning(f"joint_states refused: {error}")  # decided before rclpy's slow logger
             return
         stamp = time_ns(message.header.stamp)
-        if self.exact_sync and stamp == self.last_answered_ns:
-            return  # the sim repeating a state it already has a command for
+        if self.exact_sync and self.command_publisher.answer_again(stamp):
+            return
         try:
             tau = self.law.torque(q, qd)
             self.last_cost = self.regulator.cost_to_go(q, qd)
@@ -91,8 +95,7 @@ class LqrControllerNode(ConfiguredNode):
             self.internal_errors += 1
             self.get_logger().error(f"internal error, zero torque this cycle:\n{traceback.format_exc()}")
             tau = np.zeros(self.robot.nq)
-        self.last_answered_ns = stamp
-        self.command_publisher.publish(float_array(tau))
+        self.command_publisher.answer(stamp, tau)
         self.cycles += 1
 
     def report(self) -> tuple[int, str, dict[str, Any]]:
@@ -108,6 +111,7 @@ class LqrControllerNode(ConfiguredNode):
             "cost_to_go": "none yet" if self.last_cost is None else f"{self.last_cost:.6g}",
             "mode": self.mode,
             "cycles": self.cycles,
+            "repeated_answers": self.command_publisher.repeated_answers,
             "rejected_joint_states": self.rejected_states,
             "internal_errors": self.internal_errors,
             "last_rejection": self.last_rejection,

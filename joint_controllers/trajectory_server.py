@@ -24,7 +24,11 @@ What MoveIt (or any trajectory sender) drives a ros2_control arm through, in fro
   points' time_from_start (reference, feedback's desired) the scaled time.
 Each `joint_states` message is one control cycle: one command on `position_commands`,
 `velocity_commands` or `effort_commands` (`command_interfaces`), stamped by the state, so in
-lockstep (use_sim_time) the sim steps once per cycle and a run is reproducible.
+lockstep (use_sim_time) the sim steps once per cycle and a run is reproducible. The sim repeating
+a state it has answered has not taken the answer (lost, refused or late): the same command goes
+again, marked with the state's time (ros_adapters.lockstep.CommandPublisher, as kinematic_controller
+and lqr_controller do), which the sim takes only at that state, and nothing else happens (no cycle,
+no controller_state); /diagnostics counts them (`repeated_answers`).
 """
 
 from __future__ import annotations
@@ -66,7 +70,8 @@ from joint_controllers.trajectory_server_parameters import (
     joint_parameters,
 )
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.messages import MessageRejected, duration_msg, float_array, time_msg, time_ns
+from ros_adapters.lockstep import CommandPublisher
+from ros_adapters.messages import MessageRejected, duration_msg, time_msg, time_ns
 from ros_adapters.node_support import OK, WARN, ConfiguredNode, Diagnostics, ParameterSpec, load_robot, run_node
 
 Result = FollowJointTrajectory.Result
@@ -125,7 +130,7 @@ class TrajectoryServerNode(ConfiguredNode):
         self.last_refusal = ""
         self.internal_errors = 0
         interface = self.interface
-        self.command_publisher = self.create_publisher(Float64MultiArray, f"{interface}_commands", 10)
+        self.command_publisher = CommandPublisher(self.create_publisher(Float64MultiArray, f"{interface}_commands", 10))
         self.state_publisher = self.create_publisher(JointTrajectoryControllerState, "~/controller_state", 10)
         self.state_message = JointTrajectoryControllerState(joint_names=self.joints.names, speed_scaling_factor=1.0)
         self.feedback_message = FollowJointTrajectory.Feedback(joint_names=self.joints.names)
@@ -209,8 +214,8 @@ class TrajectoryServerNode(ConfiguredNode):
             self.refuse("joint_states", str(error))
             return
         now = time_ns(message.header.stamp)
-        if self.exact_sync and self.state is not None and now == self.state[0]:
-            return  # lockstep: the sim repeating a state it has its command for; a second one would be stale
+        if self.exact_sync and self.command_publisher.answer_again(now):
+            return
         if self.state is not None and now > self.state[0]:
             self.period = seconds(now - self.state[0])  # sigma advances by it (the next one is not known yet)
         self.state = (now, q, qd)
@@ -237,7 +242,7 @@ class TrajectoryServerNode(ConfiguredNode):
             scaled, trajectory_ns = None, now
             reference = self.spline.sample(now)
             command = self.follower.command(reference, q, qd)
-        self.command_publisher.publish(float_array(command))
+        self.command_publisher.answer(now, command)
         self.publish_state(now, trajectory_ns, 1.0 if scaled is None else scaled.rate, reference, q, qd, command)
 
     def take(self, spline: JointSpline) -> None:
@@ -390,6 +395,7 @@ class TrajectoryServerNode(ConfiguredNode):
             **self.counts,
             "last_refusal": self.last_refusal,
             "internal_errors": self.internal_errors,
+            "repeated_answers": self.command_publisher.repeated_answers,
             "path_velocity_control": self.path_velocity_control,
             "speed_scaling_factor": 1.0 if self.scaled is None else self.scaled.rate,
         }

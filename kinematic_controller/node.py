@@ -18,7 +18,9 @@ With use_sim_time (the sim in lockstep) it answers each state once, with the ref
 sample stamped at the state's own time, waiting for that sample if it has not come yet;
 the graph then computes exactly what the core loop computes. The sim repeating a state it
 has answered has not taken the answer (lost, refused or late): the same command goes again,
-marked with the state's time (ros_adapters.lockstep), which the sim takes only at that state.
+marked with the state's time (ros_adapters.lockstep.CommandPublisher, as joint_trajectory_controller
+and lqr_controller do), which the sim takes only at that state; /diagnostics counts them
+(`repeated_answers`).
 In wall time it uses the newest sample not later than the state.
 
 The cycle itself (law, recovery, velocity limit, supervisor, output) is the core's
@@ -78,7 +80,7 @@ from ros_adapters.codecs import (
     decode_wrench_stamped,
 )
 from ros_adapters.joint_order import JointOrder
-from ros_adapters.lockstep import repeated_answer
+from ros_adapters.lockstep import CommandPublisher
 from ros_adapters.messages import MessageRejected, float_array, joint_samples, pose_reference, pose_samples
 from ros_adapters.node_support import (
     ERROR,
@@ -136,15 +138,12 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
         self.last_cycle: CycleResult | None = None
         self.phase = "waiting"  # waiting -> tracking <-> converged, logged on change
         self.last_manipulability: float | None = None
-        self.last_answered_ns: int | None = None
-        self.last_command: np.ndarray | None = None  # the answer to last_answered_ns, sent again if it is repeated
-        self.repeated_answers = 0
         self.last_state_wall: float | None = None  # [s] monotonic, when the last state came
         self.state_interval = 0.0  # [s] between the last two states
         self.cycles = 0
         self.rejected = {"joint_states": 0, REFERENCE: 0, TARGET_POSE: 0, JOINT_REFERENCE: 0}
         self.internal_errors = InternalErrors(self)
-        self.command_publisher = Float64MultiArrayPublisher(
+        self.command_publisher = CommandPublisher(
             self.create_publisher(Float64MultiArray, f"{self.output_interface}_commands", 10)
         )
         self.error_publisher = Float64MultiArrayPublisher(self.create_publisher(Float64MultiArray, "task_error", 10))
@@ -226,11 +225,11 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
             self.refuse_input("joint_states", str(error))
             return
         stamp = state.stamp.ns
-        if self.exact_sync and self.last_answered_ns is not None:
-            if stamp == self.last_answered_ns:
-                self._answer_again(stamp)
+        answered_ns = self.command_publisher.answered_ns
+        if self.exact_sync and answered_ns is not None:
+            if self.command_publisher.answer_again(stamp):
                 return
-            if stamp < self.last_answered_ns:
+            if stamp < answered_ns:
                 self.get_logger().info("sim time went back: a new run; references cleared")
                 self.references.clear()
                 self.start_over()
@@ -357,17 +356,11 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
 
     def _answered(self, stamp: int, command: np.ndarray) -> None:
         """Publish the state's command and let go of the reference samples it no longer needs."""
-        self.last_answered_ns, self.last_command = stamp, command
         if self.exact_sync:
             self.references.drop_before(stamp)
         else:  # keep the sample in use: a stalled stream holds its last reference
             self.references.drop_older_than_latest_at(stamp)
-        self.command_publisher.publish(command)
-
-    def _answer_again(self, stamp: int) -> None:
-        """The sim repeats the state answered last: that command, sent again marked with the state's time."""
-        self.repeated_answers += 1
-        self.command_publisher.publisher.publish(repeated_answer(self.last_command, stamp))
+        self.command_publisher.answer(stamp, command)
 
     def _stop_command(self, q: np.ndarray, qd: np.ndarray | None) -> np.ndarray:
         """The step's stop (Output.stop); if even that fails, zero velocity or effort, q on position."""
@@ -422,7 +415,7 @@ class KinematicControllerNode(ServoInputs, ConfiguredNode):
             "velocity_scale": f"{self.velocity_scale:.3g}",
             "target_source": self.source or "none",
             "cycles": self.cycles,
-            "repeated_answers": self.repeated_answers,
+            "repeated_answers": self.command_publisher.repeated_answers,
             "rejected_joint_states": self.rejected["joint_states"],
             "rejected_references": self.rejected[REFERENCE],
             "rejected_target_poses": self.rejected[TARGET_POSE],

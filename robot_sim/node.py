@@ -38,7 +38,8 @@ Modes:
 - lockstep: the sim owns time. It publishes `/clock` and the state at t_k, waits for one
   command, then steps to t_{k+1}. Until a command comes it repeats its last state every
   `lockstep_resend_period` seconds of wall time, so late subscribers still get it, and a
-  controller whose answer was lost sends it again marked with t_k (ros_adapters.lockstep):
+  controller whose answer was lost (kinematic_controller, joint_trajectory_controller,
+  lqr_controller) sends it again marked with t_k (ros_adapters.lockstep):
   such a repeated answer is taken only at t_k, so a late first answer and its repeat never
   make two steps (counted in /diagnostics: `repeated_commands_taken`, `_ignored`). Before
   repeating, it takes any command still waiting in its subscriptions (one whose new-message

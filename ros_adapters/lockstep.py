@@ -13,13 +13,23 @@ that ignores the layout (forward_command_controller) sees the same values.
 
 Commands from one publisher arrive in the order they were sent, and a controller sends the
 repeat only after the first answer, so the first answer never arrives after its repeat.
+
+Every lockstep client (kinematic_controller, joint_trajectory_controller, lqr_controller) sends
+its commands through a CommandPublisher, which keeps the last answer and sends it again.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from ros_adapters.codecs import CodecError, Float64MultiArrayEncoder, decode_float64_multi_array
+from ros_adapters.codecs import (
+    CodecError,
+    Float64MultiArrayEncoder,
+    Float64MultiArrayPublisher,
+    decode_float64_multi_array,
+)
 from ros_adapters.codecs.cdr import PAYLOAD_START
 
 STATE_LABEL = "state_ns="
@@ -46,3 +56,32 @@ def answered_state_ns(data: bytes) -> int | None:
         return int(dims[0].label[len(STATE_LABEL) :])
     except ValueError:
         return None
+
+
+class CommandPublisher(Float64MultiArrayPublisher):
+    """A controller's command topic: each state's command (plain), and, when the sim repeats the
+    state answered last, that command again marked with the state's time (`repeated_answer`).
+
+    `answered_ns` is the state [ns] answered last (None before the first), `repeated_answers`
+    how many repeats went out (the controllers' /diagnostics key of that name).
+    """
+
+    def __init__(self, publisher: Any) -> None:
+        super().__init__(publisher)
+        self.answered_ns: int | None = None
+        self.repeated_answers = 0
+        self._answer: np.ndarray | None = None
+
+    def answer(self, state_ns: int, command: np.ndarray) -> None:
+        """Publish the command for the state at `state_ns` [ns] and keep it for a repeat."""
+        self.answered_ns, self._answer = state_ns, command
+        self.publish(command)
+
+    def answer_again(self, state_ns: int) -> bool:
+        """If `state_ns` is the state answered last, send its command again, marked, and say True:
+        the sim has not taken the answer, and the state is not a new cycle."""
+        if state_ns != self.answered_ns:
+            return False
+        self.repeated_answers += 1
+        self.publisher.publish(repeated_answer(self._answer, state_ns))
+        return True

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -76,23 +77,23 @@ def joint_state(q: np.ndarray, stamp_ns: int) -> JointState:
 def command_for(node, q: np.ndarray, stamp_ns: int) -> np.ndarray:
     """The command the controller publishes for the state q (its callback, as the executor calls it)."""
     sent = []
-    publisher, node.command_publisher = node.command_publisher, Recorder(sent)
+    publisher, node.command_publisher.publisher = node.command_publisher.publisher, Recorder(sent)
     try:
         node.on_joint_states(joint_state(q, stamp_ns))
     finally:
-        node.command_publisher = publisher
+        node.command_publisher.publisher = publisher
     assert len(sent) == 1, f"{len(sent)} commands for the state at {stamp_ns} ns"
     return sent[0]
 
 
 class Recorder:
-    """Stands in for the command publisher: keeps what would be sent."""
+    """Stands in for the command topic's rclpy publisher: keeps the values that would be sent."""
 
     def __init__(self, sent: list[np.ndarray]) -> None:
         self.sent = sent
 
-    def publish(self, message: Float64MultiArray) -> None:
-        self.sent.append(np.array(message.data))
+    def publish(self, data: bytes) -> None:
+        self.sent.append(np.array(deserialize_message(data, Float64MultiArray).data))
 
 
 def started_controller(graph, base: dict[str, Any]) -> tuple[KinematicControllerNode, np.ndarray]:

@@ -6,6 +6,9 @@ hearing again a state it has answered, sends that answer again marked with the s
 for good (measured: a command dropped at step 50 left the sim at step 50 for every one of 4
 runs). Here one command is lost, or held back in order until its repeat has come, or every
 command arrives with no new-message event, and the run must still equal the core loop to the bit.
+joint_trajectory_controller and lqr_controller answer a repeated state the same way (they too
+ignored it before): one command lost each, the LQR's run equals the core loop and the trajectory
+controller's its own run without the loss, to the bit.
 """
 
 from __future__ import annotations
@@ -16,11 +19,17 @@ import numpy as np
 import pytest
 import rclpy
 import test_graph_lockstep
+import test_lqr_node
+import test_trajectory_server
+from control_msgs.action import FollowJointTrajectory
+from graph import Graph
+from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from test_codecs import assert_wire_equal
 from test_graph_lockstep import run_lockstep_graph
 
+from control_core.control.lqr import LqrRegulator
 from graph_tools.examples import EXAMPLES, run_in_core
 from robot_sim.node import RobotSimNode
 from ros_adapters.codecs import Float64MultiArrayEncoder
@@ -35,12 +44,13 @@ EXAMPLE = dataclasses.replace(
 
 
 class LosesOneCommand(RobotSimNode):
-    """Never receives the first command sent for the state of step LOST_AT."""
+    """Never receives the first command sent for the state of step `lost_at` (LOST_AT unless set)."""
 
     lost = 0
+    lost_at: int | None = LOST_AT
 
     def on_command_bytes(self, interface, setter, data):
-        if not self.lost and self.sim.steps == LOST_AT:
+        if not self.lost and self.sim.steps == self.lost_at:
             self.lost += 1
             return
         super().on_command_bytes(interface, setter, data)
@@ -99,14 +109,14 @@ def test_a_lost_or_late_command_leaves_the_run_equal_to_the_core_loop(graph, mon
     positions, task_values, sim = run_lockstep_graph(graph, EXAMPLE)
     np.testing.assert_array_equal(positions, expected.positions)  # no step lost, none taken twice
     np.testing.assert_array_equal(task_values, expected.task_values)
-    controller = graph.nodes[2]
-    assert controller.repeated_answers >= 1
+    repeated = graph.nodes[2].report()[2]["repeated_answers"]  # the controller's /diagnostics
+    assert repeated >= 1
     if sim_class is LosesOneCommand:
-        assert sim.lost == 1 and sim.repeats_taken == 1 and sim.repeats_ignored == controller.repeated_answers - 1
+        assert sim.lost == 1 and sim.repeats_taken == 1 and sim.repeats_ignored == repeated - 1
     else:
-        assert sim.held is False and sim.repeats_taken == 0 and sim.repeats_ignored == controller.repeated_answers
+        assert sim.held is False and sim.repeats_taken == 0 and sim.repeats_ignored == repeated
     print(
-        f"{sim_class.__name__}: {controller.repeated_answers} repeated answers, the sim took "
+        f"{sim_class.__name__}: {repeated} repeated answers, the sim took "
         f"{sim.repeats_taken} and ignored {sim.repeats_ignored}; steps 0..{EXAMPLE.cycles} equal the core loop"
     )
 
@@ -124,3 +134,48 @@ def test_a_repeated_answer_is_a_float64_multi_array_marked_with_the_state_time()
         other = Float64MultiArrayEncoder.labelled(label, 6).encode(values)
         assert answered_state_ns(other) is None, label
     assert answered_state_ns(b"\x00\x01\x00\x00\x01") is None  # not a message: the command decoder refuses it
+
+
+def test_lqr_controller_answers_a_repeated_state_again_and_the_run_equals_the_core_loop(graph, monkeypatch):
+    """The acrobot balanced at 1 kHz (test_lqr_node.py), the command of step LOST_AT lost."""
+    monkeypatch.setattr(test_lqr_node, "RobotSimNode", LosesOneCommand)
+    cycles, start, Q, R = 150, test_lqr_node.START, test_lqr_node.Q, test_lqr_node.R
+    positions, velocities, torques, sim, controller = test_lqr_node.run_lockstep(
+        graph, start, cycles, sim={"lockstep_resend_period": 0.05}, Q=Q, R=R
+    )
+    core = test_lqr_node.core_run(lambda dyn: LqrRegulator(dyn, test_lqr_node.UPRIGHT, Q, R).torque, start, cycles)
+    np.testing.assert_array_equal(positions, core.positions)  # no step lost, none taken twice
+    np.testing.assert_array_equal(velocities, core.velocities)
+    np.testing.assert_array_equal(torques, core.torques)
+    repeated = controller.report()[2]["repeated_answers"]  # its /diagnostics
+    assert sim.lost == 1 and sim.repeats_taken == 1 and sim.repeats_ignored == repeated - 1
+    print(f"lqr_controller: {repeated} repeated answers, the sim took 1; steps 0..{cycles} equal the core loop")
+
+
+def test_joint_trajectory_controller_answers_a_repeated_state_again_and_the_goal_runs_as_without_the_loss(
+    monkeypatch,
+):
+    """A MoveIt-like goal on the two-link arm's velocity interface (test_trajectory_server.py),
+    run twice in fresh graphs: as it is, and with the command 0.3 s into the motion lost. The
+    same states, to the bit."""
+    runs = []
+    for sim_class in (RobotSimNode, LosesOneCommand):
+        monkeypatch.setattr(test_trajectory_server, "RobotSimNode", sim_class)
+        monkeypatch.setattr(LosesOneCommand, "lost_at", None)  # set below, once the goal's start is known
+        with Graph() as graph:
+            rig = test_trajectory_server.Rig(graph, "two_link_planar", "velocity")
+            rig.sim.set_parameters([Parameter("lockstep_resend_period", value=0.05)])  # not the Rig's 60 s
+            times, positions, velocities = test_trajectory_server.waypoints(rig.model)
+            start_ns = rig.latest_ns + round(test_trajectory_server.START_DELAY * 1e9)
+            rig.sim.lost_at = (start_ns + 300_000_000) // rig.sim.sim.dt_ns
+            goal = test_trajectory_server.moveit_goal(rig.model.joint_names, times, positions, velocities, start_ns)
+            result = rig.run(goal).result
+            assert result.error_code == FollowJointTrajectory.Result.SUCCESSFUL, result.error_string
+            elapsed, q = rig.positions_after(start_ns)
+            runs.append(q[elapsed <= times[-1] + 0.2])
+            repeated = rig.server.report()[2]["repeated_answers"]  # its /diagnostics
+        if sim_class is LosesOneCommand:
+            assert rig.sim.lost == 1 and rig.sim.repeats_taken == 1 and rig.sim.repeats_ignored == repeated - 1
+    np.testing.assert_array_equal(runs[1], runs[0])
+    assert np.any(runs[0][30] != runs[0][31])  # the loss was mid-motion
+    print(f"joint_trajectory_controller: {repeated} repeated answers, the sim took 1; {len(runs[0])} states as without")

@@ -28,9 +28,10 @@ Q, R = [10.0, 10.0, 1.0, 1.0], [1.0]
 CYCLES = 5000  # 5 s at dt = 1 ms
 
 
-def run_lockstep(graph, start: np.ndarray, cycles: int, **controller_parameters):
-    """robot_sim (acrobot_spong, lockstep, dt 1 ms, one sub-step) and lqr_controller from `start` at
-    rest; returns (q_k, qd_k) for k = 0..cycles and the commands, as the topics carried them."""
+def run_lockstep(graph, start: np.ndarray, cycles: int, sim: dict | None = None, **controller_parameters):
+    """robot_sim (acrobot_spong, lockstep, dt 1 ms, one sub-step; `sim`: more of its parameters) and
+    lqr_controller from `start` at rest; returns (q_k, qd_k) for k = 0..cycles and the commands, as
+    the topics carried them (a command sent again for a repeated state, marked, left out)."""
     states: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     efforts: list[np.ndarray] = []
     monitor = graph.node("monitor")
@@ -40,9 +41,20 @@ def run_lockstep(graph, start: np.ndarray, cycles: int, **controller_parameters)
         lambda m: states.setdefault(time_ns(m.header.stamp), (np.array(m.position), np.array(m.velocity))),
         100,
     )
-    monitor.create_subscription(Float64MultiArray, "effort_commands", lambda m: efforts.append(np.array(m.data)), 100)
+
+    def command(message: Float64MultiArray) -> None:
+        if not message.layout.dim:  # a repeated answer is marked with its state's time: not a new command
+            efforts.append(np.array(message.data))
+
+    monitor.create_subscription(Float64MultiArray, "effort_commands", command, 100)
     sim = graph.add(
-        RobotSimNode, robot="acrobot_spong", mode="lockstep", dt=0.001, substeps=1, initial_positions=start.tolist()
+        RobotSimNode,
+        robot="acrobot_spong",
+        mode="lockstep",
+        dt=0.001,
+        substeps=1,
+        initial_positions=start.tolist(),
+        **(sim or {}),
     )
     controller = graph.add(LqrControllerNode, use_sim_time=True, robot="acrobot_spong", **controller_parameters)
     graph.spin_until(lambda: sim.sim.steps >= cycles, 120, f"{cycles} lockstep steps")

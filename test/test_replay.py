@@ -61,7 +61,8 @@ def recorded(tmp_path_factory):
         graph.executor.remove_node(circle)
         graph.spin_until(
             lambda: (
-                recorder.recorded("velocity_commands") == controller.cycles + controller.repeated_answers
+                recorder.recorded("velocity_commands")
+                == controller.cycles + controller.command_publisher.repeated_answers
                 and recorder.recorded("reference") == circle.published
             ),
             10,
@@ -160,7 +161,9 @@ def test_replayed_states_drive_a_fresh_controller_to_the_same_commands(graph, re
                 answered.add(stamp)
         graph.spin_until(lambda: controller.cycles == len(answered), 10, f"{len(answered)} commands")
     graph.spin_until(
-        lambda: len(commands) == controller.cycles and len(repeats) == controller.repeated_answers, 10, "every command"
+        lambda: len(commands) == controller.cycles and len(repeats) == controller.command_publisher.repeated_answers,
+        10,
+        "every command",
     )
     print(
         f"replayed {states.published} states and clocks: {len(commands)} commands ({len(repeats)} repeated answers) "

@@ -20,8 +20,10 @@ from processes import logs, ros_args, running
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.serialization import deserialize_message
 from scipy.interpolate import BPoly, CubicHermiteSpline
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from control_core.model import robots
@@ -44,8 +46,9 @@ TRACKING_TOLERANCE = {"velocity": 2e-3, "position": 1e-9, "effort": 2e-3}
 #: (the position interface: exact, one step late; effort: computed torque on the exact model, K_p 400, K_d 40)
 GOAL_TOLERANCE = 1e-3  # [rad] of every joint at the end
 #: Once the lockstep loop runs: robot_sim steps once per command, and a state it resends while the
-#: controller is slow (> lockstep_resend_period of wall time, which a loaded machine gives) gets a
-#: second command, so one state's command would be applied twice.
+#: controller is slow (> lockstep_resend_period of wall time, which a loaded machine gives) gets the
+#: same command again, marked with its time, which the sim ignores once it has stepped; quieted all
+#: the same, so that these runs carry one command per step.
 QUIET_RESENDS = Parameter("lockstep_resend_period", value=60.0)
 
 
@@ -536,18 +539,25 @@ def test_the_executables_as_processes_follow_a_goal_from_an_action_client(graph,
     assert np.max(np.abs(q[-1] - positions[-1])) <= GOAL_TOLERANCE
 
 
-def test_in_lockstep_a_repeated_state_gets_no_second_command(graph):
+def test_in_lockstep_a_repeated_state_gets_the_same_command_again_marked_with_its_time_and_nothing_else(graph):
     """robot_sim repeats its state every lockstep_resend_period while no command comes, and steps
-    once per command: a second command for the same state would be applied to the next one,
-    built on a stale state. On sim time the server answers each stamp once."""
+    once per command: the repeat says the answer was not taken (lost, refused, late). The server
+    sends the same values again, marked with the state's time (which the sim takes only at that
+    state), and does nothing else: no cycle, no controller_state. A new state is a new cycle."""
     node = graph.add(TrajectoryServerNode, robot="two_link_planar", use_sim_time=True)
-    sent = []
-    node.command_publisher = type("Recorder", (), {"publish": lambda self, message: sent.append(message)})()
+    sent: list[Float64MultiArray] = []
+    states: list[JointTrajectoryControllerState] = []
+    node.command_publisher.publisher = type("Recorder", (), {"publish": lambda self, data: sent.append(data)})()
+    node.state_publisher = type("Recorder", (), {"publish": lambda self, message: states.append(message)})()
     state = JointState(name=["joint_1", "joint_2"], position=[0.1, 0.2], velocity=[0.0, 0.0])
     state.header.stamp = time_msg(10_000_000)
     node.on_joint_states(state)
     node.on_joint_states(state)  # the resend
-    assert len(sent) == 1, f"{len(sent)} commands for one state"
+    first, again = (deserialize_message(data, Float64MultiArray) for data in sent)  # rclpy's reading of the bytes
+    assert not first.layout.dim  # the plain command of every cycle
+    assert [(d.label, d.size, d.stride) for d in again.layout.dim] == [("state_ns=10000000", 2, 2)]
+    assert list(again.data) == list(first.data)
+    assert len(states) == 1 and node.report()[2]["repeated_answers"] == 1
     state.header.stamp = time_msg(20_000_000)
     node.on_joint_states(state)
-    assert len(sent) == 2
+    assert len(sent) == 3 and not deserialize_message(sent[2], Float64MultiArray).layout.dim and len(states) == 2
