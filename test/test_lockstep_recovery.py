@@ -169,7 +169,9 @@ def test_joint_trajectory_controller_answers_a_repeated_state_again_and_the_goal
             start_ns = rig.latest_ns + round(test_trajectory_server.START_DELAY * 1e9)
             rig.sim.lost_at = (start_ns + 300_000_000) // rig.sim.sim.dt_ns
             goal = test_trajectory_server.moveit_goal(rig.model.joint_names, times, positions, velocities, start_ns)
-            result = rig.run(goal).result
+            handle = rig.send(goal)
+            assert rig.latest_ns < start_ns, "the goal was accepted after its start time: raise START_DELAY"
+            result = rig.result(handle).result
             assert result.error_code == FollowJointTrajectory.Result.SUCCESSFUL, result.error_string
             elapsed, q = rig.positions_after(start_ns)
             runs.append(q[elapsed <= times[-1] + 0.2])
