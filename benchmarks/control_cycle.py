@@ -42,7 +42,9 @@ WARMUP = 2_000
 INTERLEAVED_CYCLES = 5_000
 UAIBOT_CYCLES = 500
 UAIBOT_WARMUP = 50
-TARGET_US = 15.0
+#: Issue 10: the KR5 full-pose cycle <= 12 us and Example 3's two-arm stack <= 16 us (medians).
+TARGET_US = 12.0
+STACK_TARGET_US = 16.0
 SEED = 20261214
 
 COLUMNS = [
@@ -241,6 +243,7 @@ def run() -> dict[str, Any]:
     uaibot, agreement = uaibot_rows(configurations[:UAIBOT_CYCLES])
     rows += uaibot
     cycle = rows[0]["median_us"]
+    stack = next(row["median_us"] for row in rows if row["label"].startswith("two-arm stack"))
     for row in uaibot:
         if not row["label"].startswith(" "):
             row["label"] += f" ({row['median_us'] / cycle:.0f}x ours)"
@@ -255,7 +258,10 @@ def run() -> dict[str, Any]:
         "title": "control cycle: KR5 full pose (update + task evaluate + damped solve)",
         "columns": COLUMNS,
         "rows": rows,
-        "targets": [target("our cycle, median", cycle, TARGET_US, "us", at_most=True)],
+        "targets": [
+            target("our cycle, median", cycle, TARGET_US, "us", at_most=True),
+            target("two-arm stack cycle, median", stack, STACK_TARGET_US, "us", at_most=True),
+        ],
         "agreement": agreement,
         "notes": notes,
     }
