@@ -13,7 +13,9 @@ the reader ignores them, the writer writes zeros.
 
 from __future__ import annotations
 
+import operator
 import struct
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -61,6 +63,27 @@ class Stamp(NamedTuple):
 def aligned(offset: int, alignment: int) -> int:
     """The first offset from `offset` on at an `alignment` boundary (counted from the payload's start)."""
     return offset + (PAYLOAD_START - offset) % alignment
+
+
+class SameLayout:
+    """What a stream's next message must share with the last one to be read at the last one's
+    offsets, with no reader (the joint_states and trajectory decoders' fast path): its size, the
+    encapsulation, the bytes after the header's stamp up to the end of the first sequence's count
+    (frame_id, the names, that count) and each later sequence's count (its 4 bytes and their
+    offset). With these equal every field is where it was; only the values (and padding) differ.
+    """
+
+    __slots__ = ("_expected", "_pick", "size")
+
+    def __init__(self, size: int, block: bytes, counts: Sequence[tuple[bytes, int]]) -> None:
+        self.size = size
+        spans = ((LITTLE_ENDIAN, 0), (block, STAMP_END), *counts)
+        # one itemgetter call slices every span (at least two, so it gives a tuple)
+        self._pick = operator.itemgetter(*(slice(offset, offset + len(part)) for part, offset in spans))
+        self._expected = tuple(part for part, _ in spans)
+
+    def matches(self, data: bytes) -> bool:
+        return len(data) == self.size and self._pick(data) == self._expected
 
 
 def read_stamp(data: bytes, offset: int) -> Stamp:

@@ -12,7 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ros_adapters.codecs.cdr import ENCAPSULATION, FLOAT64, PAYLOAD_START, CdrReader, CdrWriter
+from ros_adapters.codecs.cdr import FLOAT64, LITTLE_ENDIAN, PAYLOAD_START, CdrReader, CdrWriter
 
 TYPE_NAME = "std_msgs/Float64MultiArray"
 #: The smallest MultiArrayDimension on the wire: an empty label (length + NUL) and two uint32.
@@ -21,7 +21,6 @@ _SMALLEST_DIMENSION = 4 + 1 + 3 + 4 + 4
 #: 4 bytes of padding to the float64 alignment, then the values at byte 20.
 _COMMAND_COUNTS = struct.Struct(f"<{PAYLOAD_START}xI4xI")
 _COMMAND_DATA = _COMMAND_COUNTS.size + 4
-_LITTLE_ENDIAN = ENCAPSULATION[:2]  # what CdrReader checks of the encapsulation
 
 
 class Dimension(NamedTuple):
@@ -70,7 +69,7 @@ class CommandArrayDecoder:
 
     def data(self, data: bytes) -> np.ndarray:
         """The values, a read-only view into the bytes; CodecError if they are not a Float64MultiArray."""
-        if self.length and len(data) >= self._size and data.startswith(_LITTLE_ENDIAN):
+        if self.length and len(data) >= self._size and data.startswith(LITTLE_ENDIAN):
             dims, count = _COMMAND_COUNTS.unpack_from(data)
             if dims == 0 and count == self.length:
                 return np.frombuffer(data, FLOAT64, count, _COMMAND_DATA)

@@ -10,11 +10,11 @@ import numpy as np
 from ros_adapters.codecs.cdr import (
     EMPTY_FLOAT64,
     FLOAT64,
-    LITTLE_ENDIAN,
     PAYLOAD_START,
     STAMP_END,
     CdrReader,
     CdrWriter,
+    SameLayout,
     Stamp,
     StringsCache,
     aligned,
@@ -39,10 +39,7 @@ class JointStateValues(NamedTuple):
 class _Layout(NamedTuple):
     """Where the fields of one JointState's bytes are, to read the next of the same layout."""
 
-    size: int  # the message's bytes
-    block: bytes  # from the stamp's end through position's count: frame_id, names and the count
-    velocity_count: tuple[bytes, int]  # velocity's count: its 4 bytes and their offset
-    effort_count: tuple[bytes, int]
+    same: SameLayout  # through position's count, then velocity's and effort's counts
     frame_id: str
     names: tuple[str, ...]
     position: tuple[int, int]  # the values' offset and count
@@ -69,14 +66,7 @@ class JointStateDecoder:
     def decode(self, data: bytes) -> JointStateValues:
         """The values of one message; CodecError if the bytes are not a JointState."""
         layout = self._layout
-        if (
-            layout is not None
-            and len(data) == layout.size
-            and data.startswith(LITTLE_ENDIAN)
-            and data.startswith(layout.block, STAMP_END)
-            and data.startswith(*layout.velocity_count)
-            and data.startswith(*layout.effort_count)
-        ):
+        if layout is not None and layout.same.matches(data):
             return JointStateValues(
                 read_stamp(data, PAYLOAD_START),
                 layout.frame_id,
@@ -99,10 +89,7 @@ class JointStateDecoder:
             arrays.append(reader.float64s(what))
         position_count, velocity_count, effort_count = ((data[at : at + 4], at) for at in count_offsets)
         self._layout = _Layout(
-            len(data),
-            data[STAMP_END : position_count[1] + 4],
-            velocity_count,
-            effort_count,
+            SameLayout(len(data), data[STAMP_END : position_count[1] + 4], (velocity_count, effort_count)),
             frame_id,
             names,
             *(

@@ -17,12 +17,12 @@ import numpy as np
 from ros_adapters.codecs.cdr import (
     ENCAPSULATION,
     FLOAT64,
-    LITTLE_ENDIAN,
     PAYLOAD_START,
     STAMP_END,
     CdrReader,
     CdrWriter,
     CodecError,
+    SameLayout,
     Stamp,
     StringsCache,
     aligned,
@@ -96,9 +96,7 @@ class _Sequence(NamedTuple):
 class _Layout(NamedTuple):
     """Where the fields of one trajectory's bytes are, to read the next of the same layout."""
 
-    size: int  # the message's bytes
-    block: bytes  # from the stamp's end through points' count: frame_id, joint_names and the count
-    counts: tuple[tuple[bytes, int], ...]  # every point's sequences' counts: (their 4 bytes, offset)
+    same: SameLayout  # through points' count, then every point's sequences' counts
     frame_id: str
     joint_names: tuple[str, ...]
     points: tuple[tuple[tuple[_Sequence, ...], int], ...]  # per point: its sequences, its time_from_start's offset
@@ -177,13 +175,7 @@ class TrajectoryDecoder:
     def decode(self, data: bytes) -> TrajectoryValues:
         """The values of one message; CodecError if the bytes are not this trajectory type."""
         last = self._last
-        if (
-            last is not None
-            and len(data) == last.size
-            and data.startswith(LITTLE_ENDIAN)
-            and data.startswith(last.block, STAMP_END)
-            and all(data.startswith(count, offset) for count, offset in last.counts)
-        ):
+        if last is not None and last.same.matches(data):
             point = self.layout.point
             return TrajectoryValues(
                 read_stamp(data, PAYLOAD_START),
@@ -209,7 +201,7 @@ class TrajectoryDecoder:
         counts = tuple(
             (sequence.count_bytes, sequence.count_offset) for sequences, _ in offsets for sequence in sequences
         )
-        self._last = _Layout(len(data), block, counts, frame_id, joint_names, offsets)
+        self._last = _Layout(SameLayout(len(data), block, counts), frame_id, joint_names, offsets)
         return TrajectoryValues(stamp, frame_id, joint_names, points)
 
 
